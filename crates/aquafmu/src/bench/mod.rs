@@ -1,0 +1,36 @@
+//! The `bench` subcommand: figures on stdout, or one JSON document with `--json`.
+//! Speed targets live here, never in timed tests.
+
+mod controller;
+mod lbm;
+
+/// Options of `aquafmu bench`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// What to measure.
+    #[arg(value_enum)]
+    pub target: Target,
+    /// Print one JSON document instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The benchmarks.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum Target {
+    /// MLUPS of the LBM kernel against the measured memory-bandwidth roofline.
+    Lbm,
+    /// Real-time factor of the IB-LBM plant.
+    Plant,
+    /// Time of one controller step (ESO + QP).
+    Controller,
+}
+
+/// Runs `aquafmu bench`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    match args.target {
+        Target::Lbm => lbm::run(args.json),
+        Target::Controller => controller::run(args.json),
+        Target::Plant => anyhow::bail!("bench plant needs the IB-LBM plant fidelity (issue 4)"),
+    }
+}

@@ -1,0 +1,41 @@
+//! `aquafmu`: the command line of the toolkit.
+//!
+//! It sits on top of everything: the FMI master (`run`), the paper's tracking experiments
+//! (`experiment`), the CFD cases (`cfd`) and the benchmarks (`bench`). The master loads FMUs at
+//! run time through `dlopen`; it never links them.
+
+mod bench;
+mod cfd;
+mod experiment;
+mod run;
+
+use clap::{Parser, Subcommand};
+
+/// Co-simulation of a lattice-Boltzmann underwater robot and its MPC as FMI 2.0 FMUs.
+#[derive(Parser)]
+#[command(name = "aquafmu", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the paper's tracking experiments (Tables 2-4) through the master and the two FMUs.
+    Experiment(experiment::Args),
+    /// Load FMUs, connect them as a TOML system file says, step them and record a CSV.
+    Run(run::Args),
+    /// CFD cases: poiseuille, cylinder, sphere, characterize, thrust.
+    Cfd(cfd::Args),
+    /// Benchmarks: lbm, plant, controller.
+    Bench(bench::Args),
+}
+
+fn main() -> anyhow::Result<()> {
+    match Cli::parse().command {
+        Command::Experiment(args) => experiment::run(args),
+        Command::Run(args) => run::run(args),
+        Command::Cfd(args) => cfd::run(args),
+        Command::Bench(args) => bench::run(args),
+    }
+}

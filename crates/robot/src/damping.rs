@@ -1,0 +1,224 @@
+//! The damping table: identified hydrodynamic damping `F = a·u + b·u|u|` per disturbance.
+//!
+//! One table is read by the surrogate plant (its "true" damping) and by the controller (its
+//! prediction model and the adaptation of that model). Each axis holds a list of fits, one per
+//! cross-flow (disturbance) speed: the surge fits are indexed by the water's speed across the
+//! surge axis, which is how the paper's Fig. 8 / Eq. 38 characterise a sway current. Between
+//! two entries the coefficients are interpolated linearly; outside the table they are held at
+//! the end values. Units: `a` in N·s/m (N·s·m/rad for yaw), `b` in N·s²/m² (N·s²·m/rad²).
+//!
+//! JSON schema (`resources/damping_table.json`):
+//! ```json
+//! { "source": "text",
+//!   "surge": [ {"cross_speed": 0.0, "a": -0.0307, "b": 28.2862, "r2": null}, ... ],
+//!   "sway":  [ ... same shape ... ],
+//!   "yaw":   {"a": 0.02, "b": 0.01} }
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+/// One least-squares fit `F = a·u + b·u|u|` at one cross-flow speed.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DampingFit {
+    /// Speed of the water across this axis during the fit, m/s (0 = still water).
+    pub cross_speed: f64,
+    /// Linear coefficient.
+    pub a: f64,
+    /// Quadratic coefficient.
+    pub b: f64,
+    /// Coefficient of determination of the fit, where it was identified.
+    #[serde(default)]
+    pub r2: Option<f64>,
+}
+
+/// Yaw damping `N = a·r + b·r|r|` (the paper identifies none; see the crate docs).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct YawDamping {
+    /// Linear coefficient, N·m·s/rad.
+    pub a: f64,
+    /// Quadratic coefficient, N·m·s²/rad².
+    pub b: f64,
+}
+
+/// Damping coefficients per axis and disturbance.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DampingTable {
+    /// Where the numbers come from.
+    pub source: String,
+    /// Surge fits, sorted by `cross_speed`.
+    pub surge: Vec<DampingFit>,
+    /// Sway fits, sorted by `cross_speed`.
+    pub sway: Vec<DampingFit>,
+    /// Yaw damping.
+    pub yaw: YawDamping,
+}
+
+/// Why a damping table was refused.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DampingTableError {
+    /// The JSON did not parse or did not have the schema's shape.
+    Parse(String),
+    /// An axis has no entry.
+    EmptyAxis(&'static str),
+    /// An axis is not sorted by strictly increasing, non-negative, finite `cross_speed`.
+    Unsorted(&'static str),
+    /// A coefficient is not finite.
+    NotFinite(&'static str),
+}
+
+impl std::fmt::Display for DampingTableError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Parse(e) => write!(f, "damping table does not parse: {e}"),
+            Self::EmptyAxis(axis) => write!(f, "damping table: axis {axis} has no fit"),
+            Self::Unsorted(axis) => write!(
+                f,
+                "damping table: {axis} fits must have strictly increasing, finite, non-negative cross_speed"
+            ),
+            Self::NotFinite(axis) => write!(f, "damping table: {axis} has a non-finite coefficient"),
+        }
+    }
+}
+
+impl std::error::Error for DampingTableError {}
+
+/// The paper's identified surge damping in still water (Eq. 37).
+pub const PAPER_STATIC: DampingFit = DampingFit {
+    cross_speed: 0.0,
+    a: -0.0307,
+    b: 28.2862,
+    r2: None,
+};
+/// The paper's surge damping under a 0.3 m/s sway disturbance (Eq. 38).
+pub const PAPER_SWAY_03: DampingFit = DampingFit {
+    cross_speed: 0.3,
+    a: 7.1857,
+    b: 15.4976,
+    r2: None,
+};
+
+impl DampingTable {
+    /// The paper's table: Eq. 37 and Eq. 38 in surge, the same in sway by the body's symmetry,
+    /// and our yaw choice `N = 0.02 r + 0.01 r|r|` (the paper gives none).
+    pub fn paper() -> Self {
+        Self {
+            source: "paper Eq. 37 (still water) and Eq. 38 (0.3 m/s sway disturbance); sway = surge by symmetry; yaw: our choice".into(),
+            surge: vec![PAPER_STATIC, PAPER_SWAY_03],
+            sway: vec![PAPER_STATIC, PAPER_SWAY_03],
+            yaw: YawDamping { a: 0.02, b: 0.01 },
+        }
+    }
+
+    /// Parses and validates a table from JSON.
+    pub fn from_json(text: &str) -> Result<Self, DampingTableError> {
+        let table: Self =
+            serde_json::from_str(text).map_err(|e| DampingTableError::Parse(e.to_string()))?;
+        table.validate()?;
+        Ok(table)
+    }
+
+    /// The table as pretty JSON (the resource file's format).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a damping table always serialises")
+    }
+
+    /// Checks ordering and finiteness of every axis.
+    pub fn validate(&self) -> Result<(), DampingTableError> {
+        for (axis, fits) in [("surge", &self.surge), ("sway", &self.sway)] {
+            if fits.is_empty() {
+                return Err(DampingTableError::EmptyAxis(axis));
+            }
+            if fits.iter().any(|f| !(f.a.is_finite() && f.b.is_finite())) {
+                return Err(DampingTableError::NotFinite(axis));
+            }
+            let speeds_ok = fits
+                .iter()
+                .all(|f| f.cross_speed.is_finite() && f.cross_speed >= 0.0)
+                && fits.windows(2).all(|w| w[0].cross_speed < w[1].cross_speed);
+            if !speeds_ok {
+                return Err(DampingTableError::Unsorted(axis));
+            }
+        }
+        if !(self.yaw.a.is_finite() && self.yaw.b.is_finite()) {
+            return Err(DampingTableError::NotFinite("yaw"));
+        }
+        Ok(())
+    }
+
+    /// Surge coefficients `(a, b)` for a given speed of the water across the surge axis.
+    pub fn surge_at(&self, cross_speed: f64) -> (f64, f64) {
+        interpolate(&self.surge, cross_speed.abs())
+    }
+
+    /// Sway coefficients `(a, b)` for a given speed of the water across the sway axis.
+    pub fn sway_at(&self, cross_speed: f64) -> (f64, f64) {
+        interpolate(&self.sway, cross_speed.abs())
+    }
+}
+
+/// Linear interpolation in `cross_speed`, held constant outside the table.
+fn interpolate(fits: &[DampingFit], speed: f64) -> (f64, f64) {
+    let first = fits[0];
+    let last = fits[fits.len() - 1];
+    if speed <= first.cross_speed {
+        return (first.a, first.b);
+    }
+    if speed >= last.cross_speed {
+        return (last.a, last.b);
+    }
+    let upper = fits.partition_point(|f| f.cross_speed <= speed);
+    let (lo, hi) = (fits[upper - 1], fits[upper]);
+    let t = (speed - lo.cross_speed) / (hi.cross_speed - lo.cross_speed);
+    (lo.a + t * (hi.a - lo.a), lo.b + t * (hi.b - lo.b))
+}
+
+/// Damping force `a·u + b·u|u|` with the slope kept non-negative.
+///
+/// Eq. 37's `a` is slightly negative, which would make still water push the robot forward at
+/// very small speeds; the linear part is therefore limited so that `dF/du = a + 2b|u| ≥ 0`.
+pub fn damping_force(a: f64, b: f64, u: f64) -> f64 {
+    let a_eff = a.max(-2.0 * b * u.abs());
+    a_eff * u + b * u * u.abs()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolation_hits_the_entries_and_the_midpoint() {
+        let t = DampingTable::paper();
+        assert_eq!(t.surge_at(0.0), (-0.0307, 28.2862));
+        assert_eq!(t.surge_at(0.3), (7.1857, 15.4976));
+        assert_eq!(t.surge_at(0.9), (7.1857, 15.4976));
+        let (a, b) = t.surge_at(-0.15);
+        assert!((a - (-0.0307 + 7.1857) / 2.0).abs() < 1e-12);
+        assert!((b - (28.2862 + 15.4976) / 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn json_round_trip_and_validation() {
+        let t = DampingTable::paper();
+        assert_eq!(DampingTable::from_json(&t.to_json()).unwrap(), t);
+        let mut bad = t.clone();
+        bad.surge.swap(0, 1);
+        assert_eq!(bad.validate(), Err(DampingTableError::Unsorted("surge")));
+        assert!(matches!(
+            DampingTable::from_json("{"),
+            Err(DampingTableError::Parse(_))
+        ));
+    }
+
+    #[test]
+    fn damping_slope_is_never_negative() {
+        let (a, b) = (PAPER_STATIC.a, PAPER_STATIC.b);
+        // 0.1 m/s in still water: -0.00307 + 0.282862 N.
+        assert!((damping_force(a, b, 0.1) - 0.279792).abs() < 1e-9);
+        let mut previous = damping_force(a, b, -0.01);
+        for i in -999..=1000 {
+            let f = damping_force(a, b, i as f64 * 1e-5);
+            assert!(f >= previous - 1e-15);
+            previous = f;
+        }
+    }
+}
