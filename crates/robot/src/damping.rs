@@ -156,8 +156,11 @@ impl DampingTable {
     }
 }
 
-/// Linear interpolation in `cross_speed`, held constant outside the table.
+/// Linear interpolation in `cross_speed`, held constant outside the table (NaN for a NaN speed).
 fn interpolate(fits: &[DampingFit], speed: f64) -> (f64, f64) {
+    if speed.is_nan() {
+        return (f64::NAN, f64::NAN);
+    }
     let first = fits[0];
     let last = fits[fits.len() - 1];
     if speed <= first.cross_speed {
@@ -172,13 +175,22 @@ fn interpolate(fits: &[DampingFit], speed: f64) -> (f64, f64) {
     (lo.a + t * (hi.a - lo.a), lo.b + t * (hi.b - lo.b))
 }
 
-/// Damping force `a·u + b·u|u|` with the slope kept non-negative.
+/// Damping force `a·u + b·u|u|` on a body moving at `u` relative to the water, made passive.
 ///
-/// Eq. 37's `a` is slightly negative, which would make still water push the robot forward at
-/// very small speeds; the linear part is therefore limited so that `dF/du = a + 2b|u| ≥ 0`.
+/// Eq. 37's `a` is slightly negative, so the plain law would push the robot forward below
+/// `u₀ = -a/b` (1.1 mm/s for Eq. 37) and hold it there at a spurious equilibrium. When `a < 0`
+/// and `b > 0`, the law is therefore replaced below `u₁ = 2u₀` by the quadratic bridge
+/// `(b/2)·u|u|`, which meets the law at `u₁` (both give `2a²/b`): the force is continuous,
+/// strictly increasing, zero only at `u = 0`, and never adds energy (`F·u ≥ 0`). Above `u₁`
+/// (2.2 mm/s for Eq. 37) the identified law holds unchanged, so terminal speeds are the roots
+/// of `a·u + b·u² = X`. With `a ≥ 0` the law is used everywhere.
 pub fn damping_force(a: f64, b: f64, u: f64) -> f64 {
-    let a_eff = a.max(-2.0 * b * u.abs());
-    a_eff * u + b * u * u.abs()
+    let speed = u.abs();
+    if a < 0.0 && b > 0.0 && b * speed < -2.0 * a {
+        0.5 * b * u * speed
+    } else {
+        a * u + b * u * speed
+    }
 }
 
 #[cfg(test)]
@@ -210,15 +222,25 @@ mod tests {
     }
 
     #[test]
-    fn damping_slope_is_never_negative() {
+    fn damping_is_increasing_passive_and_the_law_above_the_bridge() {
         let (a, b) = (PAPER_STATIC.a, PAPER_STATIC.b);
         // 0.1 m/s in still water: -0.00307 + 0.282862 N.
         assert!((damping_force(a, b, 0.1) - 0.279792).abs() < 1e-9);
+        assert!((damping_force(a, b, -0.1) + 0.279792).abs() < 1e-9);
+        // The bridge meets the law at u1 = -2a/b: both give 2a²/b.
+        let u1 = -2.0 * a / b;
+        let meet = 2.0 * a * a / b;
+        assert!((damping_force(a, b, u1 * (1.0 - 1e-12)) - meet).abs() < 1e-15);
+        assert!((damping_force(a, b, u1 * (1.0 + 1e-12)) - meet).abs() < 1e-15);
         let mut previous = damping_force(a, b, -0.01);
         for i in -999..=1000 {
-            let f = damping_force(a, b, i as f64 * 1e-5);
-            assert!(f >= previous - 1e-15);
+            let u = i as f64 * 1e-5;
+            let f = damping_force(a, b, u);
+            assert!(f > previous, "not increasing at u = {u}");
+            assert!(f * u >= 0.0, "not passive at u = {u}");
             previous = f;
         }
+        // A non-negative linear coefficient keeps the plain law everywhere.
+        assert!((damping_force(7.1857, 15.4976, 1e-4) - (7.1857e-4 + 15.4976e-8)).abs() < 1e-18);
     }
 }
