@@ -1,0 +1,323 @@
+//! Collision operators with Guo's forcing, written once for a block of `W` cells.
+//!
+//! All operators are written in two-relaxation-time form: for each pair of opposite directions
+//! `(i, ī)` the populations split into a symmetric part `g⁺ = (g_i + g_ī)/2` relaxed with `ω⁺`
+//! (sets the viscosity, `ν = c_s² (1/ω⁺ - 1/2)`) and an antisymmetric part `g⁻` relaxed with
+//! `ω⁻`. BGK (paper Eq. 10) is the case `ω⁻ = ω⁺`; TRT picks `ω⁻` from the "magic" number
+//! `Λ = (1/ω⁺ - 1/2)(1/ω⁻ - 1/2)`, `Λ = 3/16` putting half-way bounce-back walls exactly
+//! half-way for Poiseuille flow.
+//!
+//! Equilibrium (Eq. 12) in deviation form (`g = f - w`, `ρ = 1 + Σ g`):
+//! `g_i^eq = w_i [(ρ - 1) + ρ (3 c_i·u + 4.5 (c_i·u)² - 1.5 u²)]`.
+//!
+//! Guo forcing (Eq. 13 corrected, Guo et al. 2002), `F` a force density:
+//! `S_i = w_i [3 (c_i - u) + 9 (c_i·u) c_i]·F`, added as `(1 - ω⁺/2) S⁺ + (1 - ω⁻/2) S⁻`,
+//! with the velocity `u = (Σ c_i f_i + F/2)/ρ` (Eq. 16).
+//!
+//! Smagorinsky LES: the strain rate is local in LBM, `Π^neq = Σ c_i c_i (g_i - g_i^eq)`,
+//! `Q = √(Π^neq : Π^neq)`, and the total relaxation time solves
+//! `τ = τ₀ + 3 (C_s Δx)² |S|` with `|S| = 3 Q / (√2 ρ τ)`:
+//! `τ = (τ₀ + √(τ₀² + 18 √2 C_s² Q / ρ)) / 2` (Hou et al. 1996). The forcing's contribution to
+//! `Π^neq` is neglected (it is second order in the force).
+
+use crate::lattice::{W_EDGE, W_FACE, W_REST};
+use crate::{LbmError, Real};
+
+/// The base collision operator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Operator {
+    /// Single relaxation time (the paper's operator, Eq. 10).
+    Bgk,
+    /// Two relaxation times with the given magic number Λ (3/16 is the usual choice).
+    Trt {
+        /// Λ = (1/ω⁺ - 1/2)(1/ω⁻ - 1/2).
+        magic: f64,
+    },
+}
+
+/// Collision model: an operator and optionally the Smagorinsky subgrid model on top.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Collision {
+    /// The base operator.
+    pub operator: Operator,
+    /// Smagorinsky constant `C_s` (≈ 0.1-0.17), or `None` for no subgrid model.
+    pub smagorinsky: Option<f64>,
+}
+
+impl Collision {
+    /// Plain BGK.
+    pub const BGK: Self = Self { operator: Operator::Bgk, smagorinsky: None };
+    /// TRT with Λ = 3/16.
+    pub const TRT: Self = Self { operator: Operator::Trt { magic: 3.0 / 16.0 }, smagorinsky: None };
+
+    /// BGK with the Smagorinsky model.
+    pub fn bgk_les(c_s: f64) -> Self {
+        Self { operator: Operator::Bgk, smagorinsky: Some(c_s) }
+    }
+
+    /// TRT with the Smagorinsky model.
+    pub fn trt_les(c_s: f64) -> Self {
+        Self { operator: Operator::Trt { magic: 3.0 / 16.0 }, smagorinsky: Some(c_s) }
+    }
+
+    /// A short name for reports, e.g. `"bgk"`, `"trt+les"`.
+    pub fn name(&self) -> &'static str {
+        match (self.operator, self.smagorinsky.is_some()) {
+            (Operator::Bgk, false) => "bgk",
+            (Operator::Bgk, true) => "bgk+les",
+            (Operator::Trt { .. }, false) => "trt",
+            (Operator::Trt { .. }, true) => "trt+les",
+        }
+    }
+
+    /// The smallest relaxation time this model accepts.
+    ///
+    /// BGK is linearly unstable well before τ = 1/2 once the flow is under-resolved; TRT keeps
+    /// the antisymmetric modes damped and goes closer; with the subgrid model the effective τ
+    /// grows with the local strain, so any τ above 1/2 is admitted.
+    pub fn min_tau(&self) -> f64 {
+        match (self.operator, self.smagorinsky.is_some()) {
+            (_, true) => 0.5 + 1e-9,
+            (Operator::Bgk, false) => 0.505,
+            (Operator::Trt { .. }, false) => 0.5005,
+        }
+    }
+
+    /// Checks the model's own parameters and `tau` against [`Self::min_tau`].
+    pub fn validate(&self, tau: f64) -> Result<(), LbmError> {
+        if let Operator::Trt { magic } = self.operator {
+            if !(magic > 0.0 && magic.is_finite()) {
+                return Err(LbmError::InvalidParameter(format!("TRT magic number {magic} must be > 0")));
+            }
+        }
+        if let Some(c) = self.smagorinsky {
+            if !(c > 0.0 && c < 1.0) {
+                return Err(LbmError::InvalidParameter(format!(
+                    "Smagorinsky constant {c} outside (0, 1)"
+                )));
+            }
+        }
+        if !(tau >= self.min_tau()) {
+            return Err(LbmError::RelaxationTooClose { tau, min_tau: self.min_tau(), operator: self.name() });
+        }
+        Ok(())
+    }
+}
+
+/// Per-step constants of the kernel, in storage precision.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct KernelParams<R> {
+    pub omega_plus: R,
+    pub omega_minus: R,
+    pub tau0: R,
+    /// `18 √2 C_s²`.
+    pub les_coefficient: R,
+    /// Λ of TRT (used with LES, where ω⁻ follows the local τ).
+    pub magic: R,
+    /// Largest admitted `u²` (Mach limit).
+    pub u2_limit: R,
+}
+
+impl<R: Real> KernelParams<R> {
+    pub(crate) fn new(collision: &Collision, tau: f64, mach_limit: f64) -> Self {
+        let omega_plus = 1.0 / tau;
+        let (omega_minus, magic) = match collision.operator {
+            Operator::Bgk => (omega_plus, 0.0),
+            Operator::Trt { magic } => (1.0 / (magic / (tau - 0.5) + 0.5), magic),
+        };
+        let c = collision.smagorinsky.unwrap_or(0.0);
+        Self {
+            omega_plus: R::of(omega_plus),
+            omega_minus: R::of(omega_minus),
+            tau0: R::of(tau),
+            les_coefficient: R::of(18.0 * core::f64::consts::SQRT_2 * c * c),
+            magic: R::of(magic),
+            u2_limit: R::of(mach_limit * mach_limit / 3.0),
+        }
+    }
+}
+
+/// Weights of the nine opposite pairs `(2k+1, 2k+2)`.
+const PAIR_W: [f64; 9] = [W_FACE, W_FACE, W_FACE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE];
+
+/// Collides `W` cells in place (post-streaming → post-collision populations, deviation form).
+///
+/// `force` holds the force density per cell when `FORCED`. `TRT` selects the antisymmetric
+/// rate from Λ when the LES changes τ locally; `LES` switches the subgrid model on.
+/// Returns `true` when any cell has a NaN, a non-positive density or a velocity above the
+/// Mach limit. The loop body is branch-free so that the compiler vectorises it over the `W`
+/// cells.
+#[inline(always)]
+pub(crate) fn collide<R: Real, const W: usize, const TRT: bool, const LES: bool, const FORCED: bool>(
+    g: &mut [[R; W]; 19],
+    force: &[[R; W]; 3],
+    k: &KernelParams<R>,
+) -> bool {
+    let half = R::of(0.5);
+    let one = R::ONE;
+    let three = R::of(3.0);
+    let w0 = R::of(W_REST);
+    let pair_w: [R; 9] = core::array::from_fn(|p| R::of(PAIR_W[p]));
+    let mut bad = false;
+    for l in 0..W {
+        let f: [R; 19] = core::array::from_fn(|q| g[q][l]);
+        let mut rho_dev = f[0];
+        for fq in &f[1..] {
+            rho_dev += *fq;
+        }
+        let rho = one + rho_dev;
+        let jx = (f[1] - f[2]) + (f[7] - f[8]) + (f[9] - f[10]) + (f[11] - f[12]) + (f[13] - f[14]);
+        let jy = (f[3] - f[4]) + (f[7] - f[8]) - (f[9] - f[10]) + (f[15] - f[16]) + (f[17] - f[18]);
+        let jz = (f[5] - f[6]) + (f[11] - f[12]) - (f[13] - f[14]) + (f[15] - f[16]) - (f[17] - f[18]);
+        let (fx, fy, fz) = if FORCED {
+            (force[0][l], force[1][l], force[2][l])
+        } else {
+            (R::ZERO, R::ZERO, R::ZERO)
+        };
+        let inv_rho = one / rho;
+        let (ux, uy, uz) = if FORCED {
+            ((jx + half * fx) * inv_rho, (jy + half * fy) * inv_rho, (jz + half * fz) * inv_rho)
+        } else {
+            (jx * inv_rho, jy * inv_rho, jz * inv_rho)
+        };
+        let u2 = ux * ux + uy * uy + uz * uz;
+        bad |= !(rho > R::ZERO) | !(u2 <= k.u2_limit);
+
+        let cu = [ux, uy, uz, ux + uy, ux - uy, ux + uz, ux - uz, uy + uz, uy - uz];
+        // geq_i = sym ± asym
+        let base = rho_dev - R::of(1.5) * rho * u2;
+        let rho45 = R::of(4.5) * rho;
+        let rho3 = three * rho;
+        let sym: [R; 9] = core::array::from_fn(|p| pair_w[p] * (base + rho45 * cu[p] * cu[p]));
+        let asym: [R; 9] = core::array::from_fn(|p| pair_w[p] * rho3 * cu[p]);
+        let geq0 = w0 * base;
+
+        let (omega_plus, omega_minus) = if LES {
+            let s: [R; 9] = core::array::from_fn(|p| f[2 * p + 1] + f[2 * p + 2] - (sym[p] + sym[p]));
+            let pxx = s[0] + s[3] + s[4] + s[5] + s[6];
+            let pyy = s[1] + s[3] + s[4] + s[7] + s[8];
+            let pzz = s[2] + s[5] + s[6] + s[7] + s[8];
+            let pxy = s[3] - s[4];
+            let pxz = s[5] - s[6];
+            let pyz = s[7] - s[8];
+            let pp = pxx * pxx + pyy * pyy + pzz * pzz + R::of(2.0) * (pxy * pxy + pxz * pxz + pyz * pyz);
+            let tau = half * (k.tau0 + (k.tau0 * k.tau0 + k.les_coefficient * pp.sqrt() * inv_rho).sqrt());
+            let op = one / tau;
+            let om = if TRT { one / (k.magic / (tau - half) + half) } else { op };
+            (op, om)
+        } else {
+            (k.omega_plus, k.omega_minus)
+        };
+        let src_plus = one - half * omega_plus;
+        let src_minus = one - half * omega_minus;
+
+        let mut out0 = f[0] - omega_plus * (f[0] - geq0);
+        if FORCED {
+            let uf = ux * fx + uy * fy + uz * fz;
+            out0 += src_plus * (-three * w0 * uf);
+            let cf = [fx, fy, fz, fx + fy, fx - fy, fx + fz, fx - fz, fy + fz, fy - fz];
+            for p in 0..9 {
+                let (a, b) = (f[2 * p + 1], f[2 * p + 2]);
+                let gp = half * (a + b);
+                let gm = half * (a - b);
+                let s_sym = pair_w[p] * (R::of(9.0) * cu[p] * cf[p] - three * uf);
+                let s_asym = pair_w[p] * three * cf[p];
+                let dp = omega_plus * (gp - sym[p]) - src_plus * s_sym;
+                let dm = omega_minus * (gm - asym[p]) - src_minus * s_asym;
+                g[2 * p + 1][l] = a - dp - dm;
+                g[2 * p + 2][l] = b - dp + dm;
+            }
+        } else {
+            for p in 0..9 {
+                let (a, b) = (f[2 * p + 1], f[2 * p + 2]);
+                let gp = half * (a + b);
+                let gm = half * (a - b);
+                let dp = omega_plus * (gp - sym[p]);
+                let dm = omega_minus * (gm - asym[p]);
+                g[2 * p + 1][l] = a - dp - dm;
+                g[2 * p + 2][l] = b - dp + dm;
+            }
+        }
+        g[0][l] = out0;
+    }
+    bad
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lattice::{C, W as WQ};
+
+    fn moments(g: &[[f64; 1]; 19]) -> (f64, [f64; 3]) {
+        let rho = 1.0 + g.iter().map(|x| x[0]).sum::<f64>();
+        let mut j = [0.0; 3];
+        for q in 0..19 {
+            for a in 0..3 {
+                j[a] += f64::from(C[q][a]) * g[q][0];
+            }
+        }
+        (rho, j)
+    }
+
+    fn sample() -> [[f64; 1]; 19] {
+        core::array::from_fn(|q| [WQ[q] * (0.02 * ((q * 7 % 5) as f64 - 2.0)) + 0.001 * q as f64])
+    }
+
+    fn check_conservation<const TRT: bool, const LES: bool>(collision: Collision) {
+        let k = KernelParams::<f64>::new(&collision, 0.6, 1.0);
+        let force = [[1e-3], [-2e-3], [5e-4]];
+        let mut g = sample();
+        let (rho0, j0) = moments(&g);
+        let bad = collide::<f64, 1, TRT, LES, true>(&mut g, &force, &k);
+        assert!(!bad);
+        let (rho1, j1) = moments(&g);
+        assert!((rho1 - rho0).abs() < 1e-14, "mass not conserved");
+        for a in 0..3 {
+            // Guo: momentum changes by exactly the force
+            assert!((j1[a] - j0[a] - force[a][0]).abs() < 1e-14, "momentum {a}: {} vs {}", j1[a] - j0[a], force[a][0]);
+        }
+    }
+
+    #[test]
+    fn operators_conserve_mass_and_add_the_force_to_momentum() {
+        check_conservation::<false, false>(Collision::BGK);
+        check_conservation::<true, false>(Collision::TRT);
+        check_conservation::<false, true>(Collision::bgk_les(0.16));
+        check_conservation::<true, true>(Collision::trt_les(0.16));
+    }
+
+    #[test]
+    fn equilibrium_is_a_fixed_point_of_bgk() {
+        let (rho, u) = (1.02, [0.05, -0.03, 0.02]);
+        let mut g: [[f64; 1]; 19] = core::array::from_fn(|q| {
+            let cu: f64 = (0..3).map(|a| f64::from(C[q][a]) * u[a]).sum();
+            let u2: f64 = u.iter().map(|x| x * x).sum();
+            [WQ[q] * ((rho - 1.0) + rho * (3.0 * cu + 4.5 * cu * cu - 1.5 * u2))]
+        });
+        let before = g;
+        let k = KernelParams::<f64>::new(&Collision::BGK, 0.8, 1.0);
+        collide::<f64, 1, false, false, false>(&mut g, &[[0.0]; 3], &k);
+        for q in 0..19 {
+            assert!((g[q][0] - before[q][0]).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn divergence_flags_nan_and_mach() {
+        let k = KernelParams::<f64>::new(&Collision::BGK, 0.8, 0.3);
+        let mut g = sample();
+        g[3][0] = f64::NAN;
+        assert!(collide::<f64, 1, false, false, false>(&mut g, &[[0.0]; 3], &k));
+        let mut fast = sample();
+        fast[1][0] += 0.3; // u_x ≈ 0.3 > 0.3 c_s
+        assert!(collide::<f64, 1, false, false, false>(&mut fast, &[[0.0]; 3], &k));
+    }
+
+    #[test]
+    fn too_small_tau_is_refused_with_a_clear_error() {
+        let err = Collision::BGK.validate(0.5001).unwrap_err();
+        assert!(matches!(err, LbmError::RelaxationTooClose { .. }));
+        assert!(err.to_string().contains("too close to 0.5"));
+        assert!(Collision::bgk_les(0.16).validate(0.5001).is_ok());
+    }
+}
