@@ -1,0 +1,550 @@
+//! State-machine and argument-check tests on a small linear-drag model:
+//! `m du/dt = F − c u`, integrated exactly, so every number is analytic.
+
+use std::cell::RefCell;
+use std::rc::Rc;
+
+use super::*;
+use crate::model::{Capabilities, DefaultExperiment, FmuDefinition, LogCategory, Unit};
+
+const VR_MASS: u32 = 0;
+const VR_DRAG: u32 = 1;
+const VR_FORCE: u32 = 2;
+const VR_SPEED: u32 = 3;
+const VR_STEPS: u32 = 0;
+const VR_SEED: u32 = 1;
+
+struct Drag {
+    mass: f64,
+    drag: f64,
+    force: f64,
+    speed: f64,
+    steps: i32,
+    seed: i32,
+}
+
+impl FmuModel for Drag {
+    fn get_real(&self, vr: ValueReference) -> Result<f64, ModelError> {
+        match vr {
+            VR_MASS => Ok(self.mass),
+            VR_DRAG => Ok(self.drag),
+            VR_FORCE => Ok(self.force),
+            VR_SPEED => Ok(self.speed),
+            _ => Err(ModelError::UnknownValueReference(vr)),
+        }
+    }
+
+    fn set_real(&mut self, vr: ValueReference, value: f64) -> Result<(), ModelError> {
+        match vr {
+            VR_MASS => self.mass = value,
+            VR_DRAG => self.drag = value,
+            VR_FORCE => self.force = value,
+            _ => return Err(ModelError::UnknownValueReference(vr)),
+        }
+        Ok(())
+    }
+
+    fn get_integer(&self, vr: ValueReference) -> Result<i32, ModelError> {
+        match vr {
+            VR_STEPS => Ok(self.steps),
+            VR_SEED => Ok(self.seed),
+            _ => Err(ModelError::UnknownValueReference(vr)),
+        }
+    }
+
+    fn set_integer(&mut self, vr: ValueReference, value: i32) -> Result<(), ModelError> {
+        match vr {
+            VR_SEED => self.seed = value,
+            _ => return Err(ModelError::UnknownValueReference(vr)),
+        }
+        Ok(())
+    }
+
+    fn do_step(&mut self, _time: f64, step: f64, log: &mut dyn LogSink) -> Result<(), ModelError> {
+        if self.force > 1e6 {
+            return Err(ModelError::Discard("force too large".into()));
+        }
+        let terminal = self.force / self.drag;
+        self.speed = terminal + (self.speed - terminal) * (-self.drag / self.mass * step).exp();
+        self.steps += 1;
+        log.log(Status::Ok, "logEvents", "stepped");
+        Ok(())
+    }
+
+    fn save_state(&self) -> Result<Vec<u8>, ModelError> {
+        let mut bytes = Vec::new();
+        for value in [self.mass, self.drag, self.force, self.speed] {
+            bytes.extend_from_slice(&value.to_le_bytes());
+        }
+        bytes.extend_from_slice(&self.steps.to_le_bytes());
+        bytes.extend_from_slice(&self.seed.to_le_bytes());
+        Ok(bytes)
+    }
+
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        if bytes.len() != 40 {
+            return Err(ModelError::Failed("bad state length".into()));
+        }
+        let f = |i: usize| f64::from_le_bytes(bytes[8 * i..8 * i + 8].try_into().unwrap());
+        let i = |at: usize| i32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
+        (
+            self.mass, self.drag, self.force, self.speed, self.steps, self.seed,
+        ) = (f(0), f(1), f(2), f(3), i(32), i(36));
+        Ok(())
+    }
+}
+
+struct DragFmu;
+
+impl FmuDefinition for DragFmu {
+    fn model_info() -> ModelInfo {
+        let variables = vec![
+            Variable::real_parameter("mass", VR_MASS, "mass", "kg", 2.0)
+                .with_real_range(1e-3, f64::INFINITY),
+            Variable::real_parameter("drag", VR_DRAG, "linear drag", "N.s/m", 4.0).tunable(),
+            Variable::real_input("force", VR_FORCE, "applied force", "N", 0.0),
+            Variable::real_output("speed", VR_SPEED, "speed", "m/s"),
+            Variable::integer_output("steps", VR_STEPS, "steps taken"),
+            Variable::integer_parameter("seed", VR_SEED, "seed", 1).with_integer_range(0, 100),
+        ];
+        ModelInfo {
+            model_name: "Drag".into(),
+            model_identifier: "drag".into(),
+            description: "m du/dt = F - c u".into(),
+            version: "1".into(),
+            author: String::new(),
+            units: Unit::si_units_of(&variables).unwrap(),
+            log_categories: vec![LogCategory::new("logEvents", "steps")],
+            default_experiment: DefaultExperiment {
+                start_time: Some(0.0),
+                stop_time: Some(10.0),
+                tolerance: None,
+                step_size: Some(0.1),
+            },
+            capabilities: Capabilities {
+                can_handle_variable_communication_step_size: true,
+                can_get_and_set_fmu_state: true,
+                can_serialize_fmu_state: true,
+            },
+            variables,
+        }
+    }
+
+    fn instantiate(_context: &InstantiateContext) -> Result<Box<dyn FmuModel>, ModelError> {
+        Ok(Box::new(Drag {
+            mass: 2.0,
+            drag: 4.0,
+            force: 0.0,
+            speed: 0.0,
+            steps: 0,
+            seed: 1,
+        }))
+    }
+}
+
+/// Records every message for assertions.
+#[derive(Clone, Default)]
+struct Recorder(Rc<RefCell<Vec<(Status, String, String)>>>);
+
+impl EnvironmentLogger for Recorder {
+    fn log(&self, _instance_name: &str, status: Status, category: &str, message: &str) {
+        self.0
+            .borrow_mut()
+            .push((status, category.to_owned(), message.to_owned()));
+    }
+}
+
+impl Recorder {
+    fn last(&self) -> String {
+        self.0
+            .borrow()
+            .last()
+            .map(|(_, _, m)| m.clone())
+            .unwrap_or_default()
+    }
+    fn count(&self, category: &str) -> usize {
+        self.0
+            .borrow()
+            .iter()
+            .filter(|(_, c, _)| c == category)
+            .count()
+    }
+}
+
+fn guid() -> String {
+    DragFmu::model_info().guid().unwrap()
+}
+
+fn new_instance(logging_on: bool) -> (Instance, Recorder) {
+    let recorder = Recorder::default();
+    let guid = guid();
+    let request = InstantiateRequest {
+        instance_name: "drag1",
+        fmu_type: fmi2CoSimulation,
+        guid: &guid,
+        resources: None,
+        logging_on,
+    };
+    let instance = Instance::instantiate(
+        Registration::of::<DragFmu>(),
+        request,
+        Some(Box::new(recorder.clone())),
+    )
+    .unwrap();
+    (instance, recorder)
+}
+
+fn initialised() -> (Instance, Recorder) {
+    let (mut instance, recorder) = new_instance(false);
+    assert_eq!(instance.setup_experiment(None, 0.0, Some(10.0)), Status::Ok);
+    assert_eq!(instance.enter_initialization_mode(), Status::Ok);
+    assert_eq!(instance.exit_initialization_mode(), Status::Ok);
+    (instance, recorder)
+}
+
+fn speed(instance: &mut Instance) -> f64 {
+    let mut value = [0.0];
+    assert_eq!(instance.get_real(&[VR_SPEED], &mut value), Status::Ok);
+    value[0]
+}
+
+#[test]
+fn a_full_run_reaches_the_analytic_speed() {
+    let (mut instance, _) = initialised();
+    assert_eq!(instance.set_real(&[VR_FORCE], &[8.0]), Status::Ok);
+    let h = 0.1;
+    for n in 0..20 {
+        assert_eq!(instance.do_step(n as f64 * h, h), Status::Ok);
+    }
+    // u(t) = F/c (1 − exp(−c t / m)) with F = 8, c = 4, m = 2, t = 2
+    let expected = 2.0 * (1.0 - (-4.0f64).exp());
+    assert!((speed(&mut instance) - expected).abs() < 1e-12);
+    assert_eq!(instance.terminate(), Status::Ok);
+    assert_eq!(instance.phase(), Phase::Terminated);
+    assert!(
+        (speed(&mut instance) - expected).abs() < 1e-12,
+        "getters work after terminate"
+    );
+}
+
+#[test]
+fn instantiate_refuses_bad_requests_with_a_message() {
+    let guid = guid();
+    let cases: [(&str, i32, &str, &str); 3] = [
+        ("", fmi2CoSimulation, &guid, "instanceName"),
+        ("a", crate::abi::fmi2ModelExchange, &guid, "Co-Simulation"),
+        ("a", fmi2CoSimulation, "{wrong}", "GUID"),
+    ];
+    for (name, fmu_type, guid, expected) in cases {
+        let recorder = Recorder::default();
+        let request = InstantiateRequest {
+            instance_name: name,
+            fmu_type,
+            guid,
+            resources: None,
+            logging_on: false,
+        };
+        assert!(Instance::instantiate(
+            Registration::of::<DragFmu>(),
+            request,
+            Some(Box::new(recorder.clone()))
+        )
+        .is_none());
+        assert!(recorder.last().contains(expected), "{}", recorder.last());
+    }
+}
+
+#[test]
+fn do_step_before_initialisation_is_an_error() {
+    let (mut instance, recorder) = new_instance(false);
+    assert_eq!(instance.do_step(0.0, 0.1), Status::Error);
+    assert!(
+        recorder.last().contains("illegal call sequence"),
+        "{}",
+        recorder.last()
+    );
+    assert_eq!(instance.phase(), Phase::Error);
+    // the error state admits only reset, getters and state functions
+    assert_eq!(instance.enter_initialization_mode(), Status::Error);
+    assert_eq!(instance.reset(), Status::Ok);
+    assert_eq!(instance.phase(), Phase::Instantiated);
+    assert_eq!(instance.enter_initialization_mode(), Status::Ok);
+}
+
+#[test]
+fn unknown_value_reference_and_wrong_type_are_errors() {
+    let (mut instance, recorder) = initialised();
+    let mut values = [0.0; 2];
+    assert_eq!(
+        instance.get_real(&[VR_SPEED, 99], &mut values),
+        Status::Error
+    );
+    assert!(
+        recorder.last().contains("unknown Real value reference 99"),
+        "{}",
+        recorder.last()
+    );
+
+    let (mut instance, recorder) = initialised();
+    let mut integers = [0];
+    // VR 3 exists as Real but not as Integer
+    assert_eq!(
+        instance.get_integer(&[VR_SPEED], &mut integers),
+        Status::Error
+    );
+    assert!(recorder
+        .last()
+        .contains("unknown Integer value reference 3"));
+    let mut steps = [0];
+    assert_eq!(
+        instance.get_integer(&[VR_STEPS], &mut steps),
+        Status::Ok,
+        "getters still work in the error state"
+    );
+}
+
+#[test]
+fn non_finite_input_is_rejected_and_nothing_is_applied() {
+    let (mut instance, recorder) = initialised();
+    assert_eq!(
+        instance.set_real(&[VR_FORCE, VR_DRAG], &[1.0, f64::NAN]),
+        Status::Error
+    );
+    assert!(
+        recorder.last().contains("not finite"),
+        "{}",
+        recorder.last()
+    );
+    let mut force = [f64::NAN];
+    assert_eq!(instance.get_real(&[VR_FORCE], &mut force), Status::Ok);
+    assert_eq!(
+        force[0], 0.0,
+        "the valid first value must not have been applied"
+    );
+}
+
+#[test]
+fn out_of_range_values_are_rejected() {
+    let (mut instance, recorder) = new_instance(false);
+    assert_eq!(instance.set_real(&[VR_MASS], &[0.0]), Status::Error);
+    assert!(recorder.last().contains("outside"), "{}", recorder.last());
+    let (mut instance, _) = new_instance(false);
+    assert_eq!(instance.set_integer(&[VR_SEED], &[101]), Status::Error);
+    let (mut instance, _) = new_instance(false);
+    assert_eq!(instance.set_integer(&[VR_SEED], &[100]), Status::Ok);
+}
+
+#[test]
+fn fixed_parameter_after_initialisation_is_an_error_but_tunable_is_fine() {
+    let (mut instance, recorder) = initialised();
+    assert_eq!(
+        instance.set_real(&[VR_DRAG], &[5.0]),
+        Status::Ok,
+        "drag is tunable"
+    );
+    assert_eq!(instance.set_real(&[VR_MASS], &[3.0]), Status::Error);
+    assert!(
+        recorder.last().contains("\"mass\"") && recorder.last().contains("after initialisation"),
+        "{}",
+        recorder.last()
+    );
+}
+
+#[test]
+fn outputs_cannot_be_set_and_calculated_values_not_read_before_init() {
+    let (mut instance, _) = new_instance(false);
+    assert_eq!(instance.set_real(&[VR_SPEED], &[1.0]), Status::Error);
+    let (mut instance, _) = new_instance(false);
+    let mut value = [0.0];
+    assert_eq!(
+        instance.get_real(&[VR_SPEED], &mut value),
+        Status::Error,
+        "no getters in the instantiated state"
+    );
+    let (mut instance, _) = new_instance(false);
+    assert_eq!(instance.enter_initialization_mode(), Status::Ok);
+    assert_eq!(
+        instance.set_real(&[VR_MASS, VR_FORCE], &[3.0, 1.0]),
+        Status::Ok,
+        "parameters and inputs during initialisation"
+    );
+    assert_eq!(
+        instance.get_real(&[VR_SPEED], &mut value),
+        Status::Ok,
+        "outputs are initial unknowns"
+    );
+}
+
+#[test]
+fn mismatched_lengths_are_errors() {
+    let (mut instance, recorder) = initialised();
+    assert_eq!(instance.set_real(&[VR_FORCE], &[]), Status::Error);
+    assert!(recorder.last().contains("1 value references but 0 values"));
+}
+
+#[test]
+fn communication_points_are_checked_with_a_tolerance() {
+    let (mut instance, recorder) = initialised();
+    // fmpy's h = 0.009999999999999998 and accumulated times must be accepted
+    let h = 0.009999999999999998;
+    let mut t = 0.0;
+    for _ in 0..100 {
+        assert_eq!(instance.do_step(t, h), Status::Ok);
+        t += h;
+    }
+    assert_eq!(
+        instance.do_step(1.0, 0.01),
+        Status::Ok,
+        "1.0 matches 100 accumulated steps"
+    );
+    assert_eq!(
+        instance.do_step(1.02, 0.01),
+        Status::Error,
+        "skipping a step is not allowed"
+    );
+    assert!(
+        recorder.last().contains("does not continue"),
+        "{}",
+        recorder.last()
+    );
+
+    let (mut instance, _) = initialised();
+    assert_eq!(instance.do_step(0.0, 0.0), Status::Error, "h = 0");
+    let (mut instance, _) = initialised();
+    assert_eq!(instance.do_step(0.0, -0.1), Status::Error, "h < 0");
+    let (mut instance, recorder) = initialised();
+    assert_eq!(
+        instance.do_step(0.0, 10.5),
+        Status::Error,
+        "beyond stopTime 10"
+    );
+    assert!(recorder.last().contains("stopTime"));
+    let (mut instance, _) = initialised();
+    assert_eq!(
+        instance.do_step(0.0, 10.0),
+        Status::Ok,
+        "up to stopTime exactly"
+    );
+}
+
+#[test]
+fn a_discarded_step_leaves_a_terminable_instance() {
+    let (mut instance, _) = initialised();
+    assert_eq!(instance.set_real(&[VR_FORCE], &[1e7]), Status::Ok);
+    assert_eq!(instance.do_step(0.0, 0.1), Status::Discard);
+    assert_eq!(instance.phase(), Phase::StepFailed);
+    assert_eq!(instance.get_boolean_status(fmi2Terminated), Ok(true));
+    assert_eq!(instance.get_real_status(fmi2LastSuccessfulTime), Ok(0.0));
+    assert_eq!(instance.do_step(0.0, 0.1), Status::Error);
+    let (mut instance, _) = initialised();
+    assert_eq!(instance.set_real(&[VR_FORCE], &[1e7]), Status::Ok);
+    assert_eq!(instance.do_step(0.0, 0.1), Status::Discard);
+    assert_eq!(instance.terminate(), Status::Ok);
+}
+
+#[test]
+fn state_round_trip_reproduces_the_run_bit_for_bit() {
+    let (mut instance, _) = initialised();
+    assert_eq!(instance.set_real(&[VR_FORCE], &[8.0]), Status::Ok);
+    for n in 0..5 {
+        assert_eq!(instance.do_step(n as f64 * 0.1, 0.1), Status::Ok);
+    }
+    let saved = instance.save_state("fmi2GetFMUstate", false).unwrap();
+    let run = |instance: &mut Instance| {
+        let mut trace = Vec::new();
+        for n in 5..10 {
+            assert_eq!(instance.do_step(n as f64 * 0.1, 0.1), Status::Ok);
+            trace.push(speed(instance).to_bits());
+        }
+        trace
+    };
+    let first = run(&mut instance);
+    assert_eq!(
+        instance.load_state("fmi2SetFMUstate", &saved, false),
+        Status::Ok
+    );
+    assert!((instance.time() - 0.5).abs() < 1e-15);
+    assert_eq!(run(&mut instance), first);
+
+    // a second instance restores the serialised bytes, even from its error state
+    let (mut other, _) = new_instance(false);
+    assert_eq!(other.do_step(0.0, 0.1), Status::Error);
+    assert_eq!(
+        other.load_state("fmi2DeSerializeFMUstate", &saved, true),
+        Status::Ok
+    );
+    assert_eq!(other.phase(), Phase::StepComplete);
+    assert_eq!(run(&mut other), first);
+}
+
+#[test]
+fn corrupt_or_foreign_states_are_refused() {
+    let (mut instance, recorder) = initialised();
+    let saved = instance.save_state("fmi2GetFMUstate", false).unwrap();
+    assert_eq!(
+        instance.load_state("fmi2SetFMUstate", &saved[..saved.len() - 1], false),
+        Status::Error
+    );
+    assert!(recorder.last().contains("truncated"), "{}", recorder.last());
+    let mut foreign = saved.clone();
+    foreign[13] ^= 1; // inside the GUID
+    assert_eq!(
+        instance.check_state("fmi2DeSerializeFMUstate", &foreign),
+        Status::Error
+    );
+    assert!(recorder.last().contains("GUID"));
+    assert_eq!(
+        instance.check_state("fmi2DeSerializeFMUstate", b"junk"),
+        Status::Error
+    );
+    assert_eq!(
+        instance.load_state("fmi2SetFMUstate", &saved, false),
+        Status::Ok,
+        "the good state still restores"
+    );
+}
+
+#[test]
+fn two_instances_are_independent() {
+    let (mut a, _) = initialised();
+    let (mut b, _) = initialised();
+    assert_eq!(a.set_real(&[VR_FORCE], &[8.0]), Status::Ok);
+    assert_eq!(a.do_step(0.0, 0.1), Status::Ok);
+    assert_eq!(b.do_step(0.0, 0.1), Status::Ok);
+    assert!(speed(&mut a) > 0.0);
+    assert_eq!(speed(&mut b), 0.0);
+}
+
+#[test]
+fn debug_logging_follows_the_categories() {
+    let (mut instance, recorder) = initialised();
+    assert_eq!(instance.do_step(0.0, 0.1), Status::Ok);
+    assert_eq!(recorder.count("logEvents"), 0, "logging is off");
+    assert_eq!(instance.set_debug_logging(true, &["logEvents"]), Status::Ok);
+    assert_eq!(instance.do_step(0.1, 0.1), Status::Ok);
+    assert_eq!(recorder.count("logEvents"), 1);
+    assert_eq!(recorder.count(LOG_FMI_CALLS), 0, "only the listed category");
+    assert_eq!(instance.set_debug_logging(true, &[]), Status::Ok);
+    assert_eq!(instance.do_step(0.2, 0.1), Status::Ok);
+    assert_eq!(recorder.count(LOG_FMI_CALLS), 1);
+    assert_eq!(
+        instance.set_debug_logging(false, &["logEvents", "noSuchCategory"]),
+        Status::Warning
+    );
+    assert_eq!(instance.do_step(0.3, 0.1), Status::Ok);
+    assert_eq!(recorder.count("logEvents"), 2);
+    // errors are reported even with logging off
+    assert_eq!(instance.set_debug_logging(false, &[]), Status::Ok);
+    assert_eq!(instance.do_step(5.0, 0.1), Status::Error);
+    assert_eq!(recorder.count(LOG_STATUS_ERROR), 1);
+}
+
+#[test]
+fn unsupported_functions_report_why() {
+    let (mut instance, recorder) = initialised();
+    assert_eq!(instance.get_directional_derivative(), Status::Error);
+    assert!(recorder.last().contains("providesDirectionalDerivative"));
+    let (mut instance, _) = initialised();
+    assert_eq!(instance.get_status(fmi2DoStepStatus), Status::Discard);
+    assert_eq!(instance.get_status(42), Status::Error);
+}
