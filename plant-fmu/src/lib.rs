@@ -1,1 +1,37 @@
-//! (being written)
+//! `aquafmu_plant`: the robot plant as an FMI 2.0 Co-Simulation FMU.
+//!
+//! The model is [`robot::surrogate::Plant`] (3-DOF horizontal rigid body, identified surrogate
+//! damping with a uniform current, four propellers in an X arrangement with per-propeller
+//! saturation, fixed 1 ms RK4 sub-steps inside any communication step, seeded Gaussian
+//! measurement noise); see the `robot` crate for the equations. This crate only adds:
+//!
+//! - [`variables`]: the variable table (`INTERFACE.md` names and value references), the one
+//!   source of `modelDescription/aquafmu_plant.xml`;
+//! - [`model`]: the [`fmi2::model::FmuModel`] implementation (parameters, inputs, outputs,
+//!   `fidelity`, FMU state as self-contained JSON bytes);
+//! - [`PlantFmu`]: the registration that the shared export layer turns into the `fmi2*` C
+//!   functions of the cdylib.
+//!
+//! The damping table is read at instantiation from `resources/damping_table.json` inside the
+//! unpacked FMU (generated from `robot::damping::DampingTable::paper()`).
+//!
+//! `fidelity = 1` (IB-LBM) is declared but not implemented yet: `fmi2ExitInitializationMode`
+//! refuses it with `fmi2Error` and says so in the log.
+
+pub mod model;
+pub mod variables;
+
+use fmi2::model::{FmuDefinition, FmuModel, InstantiateContext, ModelError, ModelInfo};
+
+/// The plant FMU's registration.
+pub struct PlantFmu;
+
+impl FmuDefinition for PlantFmu {
+    fn model_info() -> ModelInfo {
+        variables::model_info()
+    }
+
+    fn instantiate(context: &InstantiateContext) -> Result<Box<dyn FmuModel>, ModelError> {
+        Ok(Box::new(model::PlantModel::instantiate(context)?))
+    }
+}

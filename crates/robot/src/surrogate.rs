@@ -64,7 +64,7 @@ pub struct NoiseStd {
 }
 
 /// Everything that is fixed during a run.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlantConfig {
     /// Mass, kg (> 0); also the added-mass-free surge and sway inertia.
     pub mass: f64,

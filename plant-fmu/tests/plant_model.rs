@@ -1,0 +1,309 @@
+//! The plant model behind the FMU trait: table/implementation consistency, parameters,
+//! fidelity, FMU state bytes, and the committed resource and description files.
+
+use std::path::{Path, PathBuf};
+
+use aquafmu_plant::model::{PlantModel, DAMPING_TABLE_FILE};
+use aquafmu_plant::variables::{model_info, vr};
+use fmi2::abi::Status;
+use fmi2::model::{
+    BaseType, Causality, FmuModel, InstantiateContext, LogSink, ModelError, VariableKind,
+};
+use robot::damping::DampingTable;
+
+/// Collects log lines.
+#[derive(Default)]
+struct Log(Vec<(Status, String, String)>);
+
+impl LogSink for Log {
+    fn log(&mut self, status: Status, category: &str, message: &str) {
+        self.0
+            .push((status, category.to_owned(), message.to_owned()));
+    }
+    fn is_enabled(&self, _category: &str) -> bool {
+        true
+    }
+}
+
+fn crate_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn context(resources: Option<PathBuf>) -> InstantiateContext {
+    InstantiateContext {
+        instance_name: "plant".into(),
+        resources,
+        logging_on: false,
+    }
+}
+
+fn plant() -> PlantModel {
+    PlantModel::instantiate(&context(Some(crate_dir().join("resources")))).unwrap()
+}
+
+/// Compares a committed file with its generated content; `AQUAFMU_BLESS=1` rewrites it.
+fn check_committed(path: &Path, generated: &str) {
+    if std::env::var_os("AQUAFMU_BLESS").is_some() {
+        std::fs::write(path, generated).unwrap();
+    }
+    let committed = std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e} (generate it with AQUAFMU_BLESS=1)", path.display()));
+    assert!(
+        committed == generated,
+        "{} is stale: regenerate it with AQUAFMU_BLESS=1 cargo test --release -p aquafmu-plant",
+        path.display()
+    );
+}
+
+#[test]
+fn committed_damping_table_is_the_papers() {
+    let generated = format!("{}\n", DampingTable::paper().to_json());
+    check_committed(
+        &crate_dir().join("resources").join(DAMPING_TABLE_FILE),
+        &generated,
+    );
+}
+
+#[test]
+fn every_variable_is_implemented_and_starts_at_its_start_value() {
+    let info = model_info();
+    info.validate().unwrap();
+    let model = plant();
+    for variable in &info.variables {
+        let r = variable.value_reference;
+        match (&variable.kind, variable.base_type()) {
+            (VariableKind::Real { start, .. }, BaseType::Real) => {
+                let value = model
+                    .get_real(r)
+                    .unwrap_or_else(|e| panic!("{}: {e}", variable.name));
+                assert!(value.is_finite());
+                if let Some(start) = start {
+                    assert_eq!(value, *start, "{}", variable.name);
+                }
+            }
+            (VariableKind::Integer { start, .. }, BaseType::Integer) => {
+                let value = model.get_integer(r).unwrap();
+                assert_eq!(Some(value), *start, "{}", variable.name);
+            }
+            _ => panic!("{} has an unexpected type", variable.name),
+        }
+    }
+    assert!(matches!(
+        model.get_real(9999),
+        Err(ModelError::UnknownValueReference(9999))
+    ));
+    assert!(matches!(
+        model.get_integer(vr::X),
+        Err(ModelError::UnknownValueReference(_))
+    ));
+    // The calculated yaw inertia: 0.4 · 6.7 · 0.15² = 0.0603 kg·m².
+    assert!((model.get_real(vr::YAW_INERTIA).unwrap() - 0.0603).abs() < 1e-12);
+}
+
+#[test]
+fn the_interface_names_are_all_there() {
+    let info = model_info();
+    let names = |causality: Causality| -> Vec<String> {
+        info.variables
+            .iter()
+            .filter(|v| v.causality == causality)
+            .map(|v| v.name.clone())
+            .collect()
+    };
+    let inputs = names(Causality::Input);
+    let outputs = names(Causality::Output);
+    let parameters = names(Causality::Parameter);
+    for n in ["tau_x", "tau_y", "tau_n", "current_x", "current_y"] {
+        assert!(inputs.contains(&n.to_owned()), "{n}");
+    }
+    for n in [
+        "x",
+        "y",
+        "psi",
+        "u",
+        "v",
+        "r",
+        "x_meas",
+        "y_meas",
+        "psi_meas",
+        "u_meas",
+        "v_meas",
+        "r_meas",
+        "f_hydro_x",
+        "f_hydro_y",
+        "m_hydro_n",
+        "tau_applied_x",
+        "tau_applied_y",
+        "tau_applied_n",
+    ] {
+        assert!(outputs.contains(&n.to_owned()), "{n}");
+    }
+    for n in [
+        "fidelity",
+        "mass",
+        "x0",
+        "y0",
+        "psi0",
+        "thrust_max",
+        "noise_pos_std",
+        "noise_psi_std",
+        "noise_vel_std",
+        "seed",
+        "lbm_dx",
+    ] {
+        assert!(parameters.contains(&n.to_owned()), "{n}");
+    }
+    assert_eq!(
+        info.variable("thrust_max").map(|v| &v.kind),
+        Some(&VariableKind::Real {
+            unit: Some("N".into()),
+            start: Some(1.8),
+            min: Some(0.0),
+            max: None,
+        })
+    );
+}
+
+#[test]
+fn parameters_rebuild_the_initial_state_and_bad_values_change_nothing() {
+    let mut model = plant();
+    model.set_real(vr::TAU_X, 1.0).unwrap();
+    model.set_real(vr::X0, 1.5).unwrap();
+    model.set_real(vr::PSI0, 0.3).unwrap();
+    assert_eq!(model.get_real(vr::X).unwrap(), 1.5);
+    assert_eq!(model.get_real(vr::X_MEAS).unwrap(), 1.5);
+    assert_eq!(model.get_real(vr::PSI).unwrap(), 0.3);
+    // The input survives the rebuild.
+    assert_eq!(model.get_real(vr::TAU_APPLIED_X).unwrap(), 1.0);
+    model.set_real(vr::MASS, 10.0).unwrap();
+    assert!((model.get_real(vr::YAW_INERTIA).unwrap() - 0.4 * 10.0 * 0.0225).abs() < 1e-12);
+    for (r, bad) in [
+        (vr::MASS, 0.0),
+        (vr::MASS, -1.0),
+        (vr::LBM_DX, 0.0),
+        (vr::NOISE_POS_STD, -0.1),
+    ] {
+        let err = model.set_real(r, bad).unwrap_err();
+        assert!(
+            matches!(err, ModelError::InvalidValue { value_reference, .. } if value_reference == r),
+            "{err}"
+        );
+    }
+    assert_eq!(model.get_real(vr::MASS).unwrap(), 10.0);
+    assert_eq!(model.get_real(vr::LBM_DX).unwrap(), 0.05);
+    // Noise with a seed shows on the measurement at once.
+    model.set_real(vr::NOISE_POS_STD, 0.02).unwrap();
+    let first = model.get_real(vr::X_MEAS).unwrap();
+    assert_ne!(first, 1.5);
+    assert!((first - 1.5).abs() < 0.1);
+    model.set_integer(vr::SEED, 1).unwrap();
+    assert_ne!(model.get_real(vr::X_MEAS).unwrap(), first);
+    model.set_integer(vr::SEED, 0).unwrap();
+    assert_eq!(model.get_real(vr::X_MEAS).unwrap(), first);
+}
+
+#[test]
+fn start_time_and_steps_move_the_plant() {
+    let mut model = plant();
+    model.setup_experiment(10.0, None, None).unwrap();
+    model.set_real(vr::TAU_X, 1.36).unwrap();
+    let mut log = Log::default();
+    model.exit_initialization_mode(&mut log).unwrap();
+    assert!(log.0.iter().any(|(s, c, m)| *s == Status::Ok
+        && c == "logPlant"
+        && m.contains("surrogate plant: mass 6.7 kg")));
+    for i in 0..400 {
+        model.do_step(10.0 + 0.1 * i as f64, 0.1, &mut log).unwrap();
+    }
+    // Root of -0.0307 u + 28.2862 u² = 1.36.
+    let u = model.get_real(vr::U).unwrap();
+    assert!((u - 0.219818).abs() < 1e-5, "u = {u}");
+    assert!((model.get_real(vr::F_HYDRO_X).unwrap() + 1.36).abs() < 1e-6);
+    // A current read at once in the hydro force (direct feedthrough).
+    model.set_real(vr::CURRENT_X, u).unwrap();
+    assert!(model.get_real(vr::F_HYDRO_X).unwrap().abs() < 1e-9);
+}
+
+#[test]
+fn fidelity_one_is_refused_at_initialisation() {
+    let mut model = plant();
+    model.set_integer(vr::FIDELITY, 1).unwrap();
+    let err = model
+        .exit_initialization_mode(&mut Log::default())
+        .unwrap_err();
+    assert_eq!(err.status(), Status::Error);
+    let message = err.to_string();
+    assert!(
+        message.contains("fidelity = 1")
+            && message.contains("IB-LBM")
+            && message.contains("fidelity = 0"),
+        "{message}"
+    );
+}
+
+#[test]
+fn saved_state_bytes_continue_the_run_exactly() {
+    let mut model = plant();
+    model.set_real(vr::NOISE_POS_STD, 0.02).unwrap();
+    model.set_real(vr::NOISE_PSI_STD, 0.01).unwrap();
+    model.set_integer(vr::SEED, 11).unwrap();
+    model.set_real(vr::TAU_X, 2.0).unwrap();
+    model.set_real(vr::TAU_N, 0.05).unwrap();
+    model.set_real(vr::CURRENT_Y, 0.2).unwrap();
+    let mut log = Log::default();
+    model.exit_initialization_mode(&mut log).unwrap();
+    for i in 0..7 {
+        model.do_step(0.1 * i as f64, 0.1, &mut log).unwrap();
+    }
+    let bytes = model.save_state().unwrap();
+    let outputs: Vec<u32> = model_info()
+        .variables
+        .iter()
+        .filter(|v| v.base_type() == BaseType::Real)
+        .map(|v| v.value_reference)
+        .collect();
+    let record = |m: &mut PlantModel, log: &mut Log| -> Vec<u64> {
+        let mut values = Vec::new();
+        for i in 0..20 {
+            m.do_step(0.7 + 0.037 * i as f64, 0.037, log).unwrap();
+            values.extend(outputs.iter().map(|&r| m.get_real(r).unwrap().to_bits()));
+        }
+        values
+    };
+    let reference = record(&mut model, &mut log);
+    model.load_state(&bytes).unwrap();
+    assert_eq!(record(&mut model, &mut log), reference);
+    // Into a fresh instance, as after fmi2DeSerializeFMUstate in another process.
+    let mut fresh = plant();
+    fresh.load_state(&bytes).unwrap();
+    assert_eq!(fresh.get_integer(vr::SEED).unwrap(), 11);
+    assert_eq!(record(&mut fresh, &mut log), reference);
+    // Foreign bytes are refused and change nothing.
+    let before = fresh.save_state().unwrap();
+    assert!(matches!(
+        fresh.load_state(b"{\"format\":\"other\"}"),
+        Err(ModelError::Failed(_))
+    ));
+    assert!(matches!(
+        fresh.load_state(&bytes[..bytes.len() / 2]),
+        Err(ModelError::Failed(_))
+    ));
+    assert_eq!(fresh.save_state().unwrap(), before);
+}
+
+#[test]
+fn a_missing_or_corrupt_damping_table_is_refused() {
+    let err = PlantModel::instantiate(&context(None)).unwrap_err();
+    assert!(err.to_string().contains("damping_table.json"), "{err}");
+    let dir = std::env::temp_dir().join(format!("aquafmu_plant_test_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let err = PlantModel::instantiate(&context(Some(dir.clone()))).unwrap_err();
+    assert!(
+        err.to_string().contains("cannot read the damping table"),
+        "{err}"
+    );
+    std::fs::write(dir.join(DAMPING_TABLE_FILE), "{\"surge\": 3}").unwrap();
+    let err = PlantModel::instantiate(&context(Some(dir.clone()))).unwrap_err();
+    assert!(err.to_string().contains("does not parse"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
