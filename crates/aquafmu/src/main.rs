@@ -7,6 +7,7 @@
 mod bench;
 mod cfd;
 mod experiment;
+mod master;
 mod run;
 
 use clap::{Parser, Subcommand};

@@ -1,0 +1,649 @@
+//! A co-simulation system: the TOML file's shape ([`SystemSpec`]), its validation against the
+//! FMUs' model descriptions ([`System`]), and the stepping loop.
+//!
+//! ```toml
+//! start_time = 0.0
+//! stop_time = 10.0
+//! step = 0.1
+//! algorithm = "gauss-seidel"           # or "jacobi"
+//! connections = ["plant.x_meas -> controller.x_meas"]
+//! record = ["plant.x", "controller.tau_x"]   # empty: every output
+//!
+//! [[fmu]]                              # Gauss-Seidel steps them in this order
+//! name = "controller"
+//! path = "controller.fmu"              # relative to the system file
+//! parameters = { mode = 3 }
+//!
+//! [[fmu]]
+//! name = "plant"
+//! path = "plant.fmu"
+//! inputs = { current_x = 0.2 }         # constant values of unconnected inputs
+//! ```
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::Deserialize;
+
+use super::{
+    BaseType, Causality, Error, Fmu, FmuCache, Instance, LogPolicy, Recording, Variability,
+};
+
+/// How components exchange values within one communication step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Algorithm {
+    /// In file order, each component's inputs are set from the outputs as they are *now*, so a
+    /// component sees the results of those stepped before it in the same step.
+    #[default]
+    GaussSeidel,
+    /// All inputs are set from the outputs at the start of the step, then all components step.
+    Jacobi,
+}
+
+/// A parameter or input value as written in the system file.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum Value {
+    /// `true` / `false`.
+    Boolean(bool),
+    /// An integer (also accepted for Real variables).
+    Integer(i64),
+    /// A floating-point number.
+    Real(f64),
+    /// A string.
+    String(String),
+}
+
+/// One `[[fmu]]` table.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComponentSpec {
+    /// The component's name in connections and in the CSV header; also the instance name.
+    pub name: String,
+    /// The `.fmu` file.
+    pub path: PathBuf,
+    /// Values of variables with causality `parameter`, set before initialization.
+    #[serde(default)]
+    pub parameters: BTreeMap<String, Value>,
+    /// Constant values of unconnected inputs, set during initialization.
+    #[serde(default)]
+    pub inputs: BTreeMap<String, Value>,
+}
+
+/// The system file as written, before it is checked against the FMUs.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SystemSpec {
+    /// Start of the simulation (s).
+    #[serde(default)]
+    pub start_time: f64,
+    /// End of the simulation (s); `stop_time - start_time` must be a multiple of `step`.
+    pub stop_time: f64,
+    /// Communication step (s).
+    pub step: f64,
+    /// Gauss-Seidel (default) or Jacobi.
+    #[serde(default)]
+    pub algorithm: Algorithm,
+    /// `"component.output -> component.input"`.
+    #[serde(default)]
+    pub connections: Vec<String>,
+    /// `"component.variable"` to record; empty records every output of every component.
+    #[serde(default)]
+    pub record: Vec<String>,
+    /// The components, in the order Gauss-Seidel steps them.
+    #[serde(rename = "fmu")]
+    pub components: Vec<ComponentSpec>,
+}
+
+impl SystemSpec {
+    /// Reads a system file; FMU paths are taken relative to the file's directory.
+    pub fn from_file(path: &Path) -> Result<Self, Error> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.into(),
+            source,
+        })?;
+        let mut spec: SystemSpec = toml::from_str(&text).map_err(|error| Error::SystemFile {
+            path: path.into(),
+            message: error.to_string(),
+        })?;
+        let base = path.parent().unwrap_or(Path::new(""));
+        for component in &mut spec.components {
+            component.path = base.join(&component.path);
+        }
+        Ok(spec)
+    }
+
+    /// The component called `name`, to change its parameters before [`System::new`].
+    pub fn component_mut(&mut self, name: &str) -> Option<&mut ComponentSpec> {
+        self.components
+            .iter_mut()
+            .find(|component| component.name == name)
+    }
+}
+
+/// A value checked against its variable's type, ready for `fmi2Set*`.
+#[derive(Clone, Debug)]
+enum Typed {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+/// One value to set on a component.
+#[derive(Clone, Debug)]
+struct Setting {
+    name: String,
+    reference: u32,
+    value: Typed,
+}
+
+/// A component and its parameters / constant inputs.
+#[derive(Clone)]
+struct Component {
+    name: String,
+    fmu: Arc<Fmu>,
+    parameters: Vec<Setting>,
+    inputs: Vec<Setting>,
+}
+
+/// A variable of a component, with the type it is exchanged as.
+#[derive(Clone, Copy, Debug)]
+struct Port {
+    component: usize,
+    reference: u32,
+    kind: BaseType,
+}
+
+/// An output feeding an input.
+#[derive(Clone, Copy, Debug)]
+struct Connection {
+    from: Port,
+    to: Port,
+}
+
+/// A checked system, ready to run any number of times.
+#[derive(Clone)]
+pub struct System {
+    source: PathBuf,
+    start_time: f64,
+    step: f64,
+    steps: u64,
+    stop_time: f64,
+    algorithm: Algorithm,
+    components: Vec<Component>,
+    connections: Vec<Connection>,
+    record_names: Vec<String>,
+    record_ports: Vec<Port>,
+}
+
+/// One value passed along a connection or recorded.
+#[derive(Clone, Copy, Debug)]
+enum Sample {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+}
+
+impl Sample {
+    fn as_f64(self) -> f64 {
+        match self {
+            Sample::Real(value) => value,
+            Sample::Integer(value) => f64::from(value),
+            Sample::Boolean(value) => f64::from(u8::from(value)),
+        }
+    }
+}
+
+impl System {
+    /// Reads `path` and loads and checks everything it names.
+    pub fn from_toml(path: &Path) -> Result<Self, Error> {
+        let spec = SystemSpec::from_file(path)?;
+        System::new(&spec, path, &mut FmuCache::default())
+    }
+
+    /// Checks `spec` against its FMUs (loaded through `cache`). `source` names the system in
+    /// error messages.
+    pub fn new(spec: &SystemSpec, source: &Path, cache: &mut FmuCache) -> Result<Self, Error> {
+        let invalid = |message: String| Error::SystemFile {
+            path: source.into(),
+            message,
+        };
+        let wrong = |message: String| Error::Variable {
+            system: source.into(),
+            message,
+        };
+
+        if !(spec.step > 0.0 && spec.step.is_finite()) {
+            return Err(invalid(format!(
+                "step must be a positive number, not {}",
+                spec.step
+            )));
+        }
+        let span = spec.stop_time - spec.start_time;
+        if !(span > 0.0 && span.is_finite()) {
+            return Err(invalid(format!(
+                "stop_time ({}) must be after start_time ({})",
+                spec.stop_time, spec.start_time
+            )));
+        }
+        let steps = (span / spec.step).round();
+        if (steps * spec.step - span).abs() > 1e-9 * span.max(1.0) {
+            return Err(invalid(format!(
+                "stop_time - start_time ({span}) is not a multiple of step ({})",
+                spec.step
+            )));
+        }
+        if spec.components.is_empty() {
+            return Err(invalid("the system has no [[fmu]] components".to_owned()));
+        }
+
+        let mut components = Vec::with_capacity(spec.components.len());
+        let mut index_of = HashMap::new();
+        for (index, component) in spec.components.iter().enumerate() {
+            if component.name.is_empty() || component.name.contains('.') {
+                return Err(invalid(format!(
+                    "component name \"{}\" must be non-empty and contain no '.'",
+                    component.name
+                )));
+            }
+            if index_of.insert(component.name.clone(), index).is_some() {
+                return Err(invalid(format!(
+                    "component \"{}\" is declared twice",
+                    component.name
+                )));
+            }
+            let fmu = cache.get(&component.path)?;
+            let settings = |values: &BTreeMap<String, Value>, causality: Causality| {
+                values
+                    .iter()
+                    .map(|(name, value)| {
+                        setting(&component.name, &fmu, name, value, causality).map_err(wrong)
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            };
+            let parameters = settings(&component.parameters, Causality::Parameter)?;
+            let inputs = settings(&component.inputs, Causality::Input)?;
+            components.push(Component {
+                name: component.name.clone(),
+                fmu,
+                parameters,
+                inputs,
+            });
+        }
+
+        let port = |reference: &str, context: &str| -> Result<(Port, Causality), Error> {
+            let (component_name, variable_name) = reference.split_once('.').ok_or_else(|| {
+                wrong(format!(
+                    "{context}: \"{reference}\" is not of the form component.variable"
+                ))
+            })?;
+            let &component = index_of.get(component_name).ok_or_else(|| {
+                wrong(format!(
+                    "{context}: there is no component \"{component_name}\""
+                ))
+            })?;
+            let fmu = &components[component].fmu;
+            let variable = fmu.description().variable(variable_name).ok_or_else(|| {
+                wrong(format!(
+                    "{context}: {} has no variable \"{variable_name}\"",
+                    describe(component_name, fmu)
+                ))
+            })?;
+            let port = Port {
+                component,
+                reference: variable.value_reference,
+                kind: variable.base_type(),
+            };
+            Ok((port, variable.causality))
+        };
+
+        let mut connections = Vec::with_capacity(spec.connections.len());
+        let mut fed: HashMap<(usize, BaseType, u32), &str> = HashMap::new();
+        for text in &spec.connections {
+            let context = format!("connection \"{text}\"");
+            let (from, to) = text.split_once("->").ok_or_else(|| {
+                wrong(format!(
+                    "{context} is not of the form \"a.output -> b.input\""
+                ))
+            })?;
+            let (from_name, to_name) = (from.trim(), to.trim());
+            let (from, from_causality) = port(from_name, &context)?;
+            let (to, to_causality) = port(to_name, &context)?;
+            if from_causality != Causality::Output {
+                return Err(wrong(format!(
+                    "{context}: {from_name} has causality {}, not output",
+                    from_causality.as_str()
+                )));
+            }
+            if to_causality != Causality::Input {
+                return Err(wrong(format!(
+                    "{context}: {to_name} has causality {}, not input",
+                    to_causality.as_str()
+                )));
+            }
+            if from.kind != to.kind {
+                return Err(wrong(format!(
+                    "{context}: {from_name} is {} but {to_name} is {}",
+                    from.kind, to.kind
+                )));
+            }
+            if from.kind == BaseType::String {
+                return Err(wrong(format!(
+                    "{context}: String connections are not supported"
+                )));
+            }
+            if let Some(first) = fed.insert((to.component, to.kind, to.reference), text) {
+                return Err(wrong(format!(
+                    "{context}: {to_name} is already fed by connection \"{first}\""
+                )));
+            }
+            let (_, to_variable) = to_name.split_once('.').unwrap_or_default();
+            if components[to.component]
+                .inputs
+                .iter()
+                .any(|input| input.name == to_variable)
+            {
+                return Err(wrong(format!(
+                    "{context}: {to_name} also has a constant value under [[fmu]] inputs"
+                )));
+            }
+            connections.push(Connection { from, to });
+        }
+
+        let mut record_names = Vec::new();
+        let mut record_ports = Vec::new();
+        if spec.record.is_empty() {
+            for (component_index, component) in components.iter().enumerate() {
+                for variable in &component.fmu.description().model_variables.variables {
+                    if variable.causality == Causality::Output
+                        && variable.base_type() != BaseType::String
+                    {
+                        record_names.push(format!("{}.{}", component.name, variable.name));
+                        record_ports.push(Port {
+                            component: component_index,
+                            reference: variable.value_reference,
+                            kind: variable.base_type(),
+                        });
+                    }
+                }
+            }
+        } else {
+            for name in &spec.record {
+                let (port, _) = port(name, &format!("record \"{name}\""))?;
+                if port.kind == BaseType::String {
+                    return Err(wrong(format!(
+                        "record \"{name}\": String variables cannot go in a CSV column"
+                    )));
+                }
+                record_names.push(name.clone());
+                record_ports.push(port);
+            }
+        }
+
+        Ok(System {
+            source: source.into(),
+            start_time: spec.start_time,
+            step: spec.step,
+            steps: steps as u64,
+            stop_time: spec.stop_time,
+            algorithm: spec.algorithm,
+            components,
+            connections,
+            record_names,
+            record_ports,
+        })
+    }
+
+    /// Changes a parameter of a component (checked like the system file's).
+    pub fn set_parameter(
+        &mut self,
+        component: &str,
+        name: &str,
+        value: Value,
+    ) -> Result<(), Error> {
+        self.set(component, name, value, Causality::Parameter)
+    }
+
+    /// Changes the constant value of an unconnected input.
+    pub fn set_input(&mut self, component: &str, name: &str, value: Value) -> Result<(), Error> {
+        let (index, new) = self.checked(component, name, &value, Causality::Input)?;
+        let kind = self.components[index]
+            .fmu
+            .description()
+            .variable(name)
+            .map(|v| v.base_type());
+        if self.connections.iter().any(|connection| {
+            connection.to.component == index
+                && Some(connection.to.kind) == kind
+                && connection.to.reference == new.reference
+        }) {
+            return Err(Error::Variable {
+                system: self.source.clone(),
+                message: format!(
+                    "{component}.{name} is connected and cannot have a constant value"
+                ),
+            });
+        }
+        replace(&mut self.components[index].inputs, new);
+        Ok(())
+    }
+
+    fn set(
+        &mut self,
+        component: &str,
+        name: &str,
+        value: Value,
+        causality: Causality,
+    ) -> Result<(), Error> {
+        let (index, new) = self.checked(component, name, &value, causality)?;
+        replace(&mut self.components[index].parameters, new);
+        Ok(())
+    }
+
+    fn checked(
+        &self,
+        component: &str,
+        name: &str,
+        value: &Value,
+        causality: Causality,
+    ) -> Result<(usize, Setting), Error> {
+        let wrong = |message: String| Error::Variable {
+            system: self.source.clone(),
+            message,
+        };
+        let index = self
+            .components
+            .iter()
+            .position(|candidate| candidate.name == component)
+            .ok_or_else(|| wrong(format!("there is no component \"{component}\"")))?;
+        let setting = setting(
+            component,
+            &self.components[index].fmu,
+            name,
+            value,
+            causality,
+        )
+        .map_err(wrong)?;
+        Ok((index, setting))
+    }
+
+    /// The communication step (s).
+    pub fn step(&self) -> f64 {
+        self.step
+    }
+
+    /// Instantiates every component, initializes, steps from start to stop time and returns
+    /// the recorded variables at every communication point. The instances are freed before it
+    /// returns, also on error.
+    pub fn run(&self, policy: LogPolicy) -> Result<Recording, Error> {
+        let mut instances = self
+            .components
+            .iter()
+            .map(|component| component.fmu.instantiate(&component.name, policy))
+            .collect::<Result<Vec<Instance>, Error>>()?;
+
+        for (instance, component) in instances.iter_mut().zip(&self.components) {
+            instance.setup_experiment(self.start_time, self.stop_time)?;
+            for parameter in &component.parameters {
+                apply(instance, parameter)?;
+            }
+        }
+        for (instance, component) in instances.iter_mut().zip(&self.components) {
+            instance.enter_initialization_mode()?;
+            for input in &component.inputs {
+                apply(instance, input)?;
+            }
+        }
+        // Propagate once in file order so that initial outputs see connected initial inputs.
+        for target in 0..instances.len() {
+            self.feed(&mut instances, target)?;
+        }
+        for instance in &mut instances {
+            instance.exit_initialization_mode()?;
+        }
+
+        let mut recording = Recording::new(self.record_names.iter().cloned());
+        let mut row = vec![0.0; self.record_ports.len()];
+        self.sample(&mut instances, &mut row)?;
+        recording.push(self.start_time, &row);
+
+        let mut held = vec![Sample::Real(0.0); self.connections.len()];
+        for k in 0..self.steps {
+            // Times from the step count, not by accumulation, so that they do not drift.
+            let time = self.start_time + k as f64 * self.step;
+            match self.algorithm {
+                Algorithm::GaussSeidel => {
+                    for target in 0..instances.len() {
+                        self.feed(&mut instances, target)?;
+                        instances[target].do_step(time, self.step)?;
+                    }
+                }
+                Algorithm::Jacobi => {
+                    for (value, connection) in held.iter_mut().zip(&self.connections) {
+                        *value = read(&mut instances[connection.from.component], connection.from)?;
+                    }
+                    for (value, connection) in held.iter().zip(&self.connections) {
+                        write(
+                            &mut instances[connection.to.component],
+                            connection.to,
+                            *value,
+                        )?;
+                    }
+                    for instance in &mut instances {
+                        instance.do_step(time, self.step)?;
+                    }
+                }
+            }
+            self.sample(&mut instances, &mut row)?;
+            recording.push(self.start_time + (k + 1) as f64 * self.step, &row);
+        }
+        for instance in &mut instances {
+            instance.terminate()?;
+        }
+        Ok(recording)
+    }
+
+    /// Sets the connected inputs of component `target` from the current outputs.
+    fn feed(&self, instances: &mut [Instance], target: usize) -> Result<(), Error> {
+        for connection in self.connections.iter().filter(|c| c.to.component == target) {
+            let value = read(&mut instances[connection.from.component], connection.from)?;
+            write(&mut instances[target], connection.to, value)?;
+        }
+        Ok(())
+    }
+
+    /// Reads every recorded variable into `row`.
+    fn sample(&self, instances: &mut [Instance], row: &mut [f64]) -> Result<(), Error> {
+        for (value, port) in row.iter_mut().zip(&self.record_ports) {
+            *value = read(&mut instances[port.component], *port)?.as_f64();
+        }
+        Ok(())
+    }
+}
+
+/// Replaces the setting for the same variable, or adds it.
+fn replace(settings: &mut Vec<Setting>, new: Setting) {
+    match settings.iter_mut().find(|old| old.name == new.name) {
+        Some(old) => *old = new,
+        None => settings.push(new),
+    }
+}
+
+/// `component "plant" (path/to/plant.fmu)`, for messages.
+fn describe(component: &str, fmu: &Fmu) -> String {
+    format!("component \"{component}\" ({})", fmu.path().display())
+}
+
+/// Checks that `name` exists with the wanted causality and that `value` fits its type.
+fn setting(
+    component: &str,
+    fmu: &Fmu,
+    name: &str,
+    value: &Value,
+    causality: Causality,
+) -> Result<Setting, String> {
+    let variable = fmu
+        .description()
+        .variable(name)
+        .ok_or_else(|| format!("{} has no variable \"{name}\"", describe(component, fmu)))?;
+    if variable.causality != causality {
+        return Err(format!(
+            "{component}.{name} has causality {}, not {}",
+            variable.causality.as_str(),
+            causality.as_str()
+        ));
+    }
+    if variable.variability == Variability::Constant {
+        return Err(format!(
+            "{component}.{name} is a constant and cannot be set"
+        ));
+    }
+    let kind = variable.base_type();
+    let mismatch = || format!("{component}.{name} is {kind} and cannot take the value {value:?}");
+    let typed = match (kind, value) {
+        (BaseType::Real, Value::Real(number)) => Typed::Real(*number),
+        (BaseType::Real, Value::Integer(number)) => Typed::Real(*number as f64),
+        (BaseType::Integer, Value::Integer(number)) => {
+            Typed::Integer(i32::try_from(*number).map_err(|_| mismatch())?)
+        }
+        (BaseType::Boolean, Value::Boolean(flag)) => Typed::Boolean(*flag),
+        (BaseType::String, Value::String(text)) => Typed::String(text.clone()),
+        _ => return Err(mismatch()),
+    };
+    Ok(Setting {
+        name: name.to_owned(),
+        reference: variable.value_reference,
+        value: typed,
+    })
+}
+
+/// Sets one parameter or constant input; an error names the variable.
+fn apply(instance: &mut Instance, setting: &Setting) -> Result<(), Error> {
+    let result = match &setting.value {
+        Typed::Real(value) => instance.set_real(setting.reference, *value),
+        Typed::Integer(value) => instance.set_integer(setting.reference, *value),
+        Typed::Boolean(value) => instance.set_boolean(setting.reference, *value),
+        Typed::String(value) => instance.set_string(setting.reference, value),
+    };
+    result.map_err(|error| error.for_variable(&setting.name))
+}
+
+fn read(instance: &mut Instance, port: Port) -> Result<Sample, Error> {
+    Ok(match port.kind {
+        BaseType::Real => Sample::Real(instance.get_real(port.reference)?),
+        BaseType::Integer => Sample::Integer(instance.get_integer(port.reference)?),
+        BaseType::Boolean => Sample::Boolean(instance.get_boolean(port.reference)?),
+        BaseType::String => unreachable!("String ports are rejected when the system is built"),
+    })
+}
+
+fn write(instance: &mut Instance, port: Port, value: Sample) -> Result<(), Error> {
+    match value {
+        Sample::Real(value) => instance.set_real(port.reference, value),
+        Sample::Integer(value) => instance.set_integer(port.reference, value),
+        Sample::Boolean(value) => instance.set_boolean(port.reference, value),
+    }
+}

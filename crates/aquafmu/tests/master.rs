@@ -1,0 +1,331 @@
+//! The master through its command line, `aquafmu run`, on a tiny C FMU
+//! (`fixtures/integrator.c`: x' = gain·u, integrated exactly with u held over each step).
+//!
+//! Two instances with gains +1 and -1 connected in a ring form the harmonic oscillator
+//! a' = b, b' = -a. With the inputs held over a step, Jacobi coupling is explicit Euler and
+//! Gauss-Seidel coupling is symplectic Euler, both with closed-form solutions, so the tests
+//! check the coupling algorithms exactly. The error tests check that each failure names the
+//! file and the variable.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const FIXTURE_XML: &str = include_str!("fixtures/integrator.xml");
+
+/// Compiles the fixture FMU into `directory/<name>.fmu`, with `xml` as its model description
+/// and extra compiler flags.
+fn fixture_fmu(directory: &Path, name: &str, xml: &str, flags: &[&str]) -> PathBuf {
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/integrator.c");
+    let library = directory.join(format!("{name}.so"));
+    let compiler = std::env::var("CC").unwrap_or_else(|_| "cc".to_owned());
+    let status = Command::new(compiler)
+        .args(["-shared", "-fPIC", "-O1", "-fvisibility=hidden", "-o"])
+        .arg(&library)
+        .arg(&source)
+        .args(flags)
+        .status()
+        .expect("a C compiler (cc) is needed to build the test FMU");
+    assert!(status.success(), "compiling {} failed", source.display());
+
+    let path = directory.join(format!("{name}.fmu"));
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+    let options = zip::write::SimpleFileOptions::default();
+    zip.start_file("modelDescription.xml", options).unwrap();
+    zip.write_all(xml.as_bytes()).unwrap();
+    zip.start_file("binaries/linux64/integrator.so", options)
+        .unwrap();
+    zip.write_all(&std::fs::read(&library).unwrap()).unwrap();
+    zip.finish().unwrap();
+    path
+}
+
+/// The oscillator system: `a` (gain +1, x0 = 1) and `b` (gain -1, x0 = 0) in a ring.
+fn oscillator_toml(fmu: &Path, algorithm: &str, steps: u32, extra: &str) -> String {
+    format!(
+        r#"
+start_time = 0.0
+stop_time = {stop}
+step = 0.1
+algorithm = "{algorithm}"
+connections = ["b.x -> a.u", "a.x -> b.u"]
+record = ["a.x", "b.x", "a.steps"]
+
+[[fmu]]
+name = "a"
+path = "{fmu}"
+parameters = {{ gain = 1.0, x0 = 1 }}
+
+[[fmu]]
+name = "b"
+path = "{fmu}"
+parameters = {{ gain = -1.0 {extra} }}
+"#,
+        stop = f64::from(steps) * 0.1,
+        fmu = fmu.display(),
+    )
+}
+
+fn run_system(directory: &Path, toml: &str) -> (Output, PathBuf) {
+    let system = directory.join("system.toml");
+    std::fs::write(&system, toml).unwrap();
+    let csv = directory.join("out.csv");
+    let output = Command::new(env!("CARGO_BIN_EXE_aquafmu"))
+        .arg("run")
+        .arg(&system)
+        .arg("--out")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    (output, csv)
+}
+
+fn run_ok(directory: &Path, toml: &str) -> Vec<Vec<f64>> {
+    let (output, csv) = run_system(directory, toml);
+    assert!(
+        output.status.success(),
+        "aquafmu run failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let mut reader = csv::Reader::from_path(&csv).unwrap();
+    assert_eq!(
+        reader.headers().unwrap(),
+        vec!["time", "a.x", "b.x", "a.steps"]
+    );
+    reader
+        .records()
+        .map(|record| {
+            record
+                .unwrap()
+                .iter()
+                .map(|field| field.parse().unwrap())
+                .collect()
+        })
+        .collect()
+}
+
+fn run_err(directory: &Path, toml: &str) -> String {
+    let (output, _) = run_system(directory, toml);
+    assert!(!output.status.success(), "aquafmu run should have failed");
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+fn assert_close(actual: f64, expected: f64, what: &str) {
+    assert!(
+        (actual - expected).abs() < 1e-12,
+        "{what}: {actual} != {expected}"
+    );
+}
+
+#[test]
+fn gauss_seidel_is_symplectic_euler() {
+    let directory = tempfile::tempdir().unwrap();
+    let fmu = fixture_fmu(directory.path(), "integrator", FIXTURE_XML, &[]);
+    let rows = run_ok(
+        directory.path(),
+        &oscillator_toml(&fmu, "gauss-seidel", 100, ""),
+    );
+    assert_eq!(rows.len(), 101);
+    // a[n+1] = a[n] + h b[n]; b[n+1] = b[n] - h a[n+1]: a map with determinant 1 and trace
+    // 2 - h², so with cos θ = 1 - h²/2 and (a0, b0) = (1, 0):
+    // a[n] = (sin nθ - sin (n-1)θ) / sin θ, b[n] = -h sin nθ / sin θ.
+    let h: f64 = 0.1;
+    let theta = (1.0 - h * h / 2.0).acos();
+    for (n, row) in rows.iter().enumerate() {
+        let n = n as f64;
+        assert_close(row[0], n * h, "time");
+        assert_close(
+            row[1],
+            ((n * theta).sin() - ((n - 1.0) * theta).sin()) / theta.sin(),
+            "a",
+        );
+        assert_close(row[2], -h * (n * theta).sin() / theta.sin(), "b");
+        assert_eq!(row[3], n, "a.steps counts fmi2DoStep calls");
+    }
+}
+
+#[test]
+fn jacobi_is_explicit_euler() {
+    let directory = tempfile::tempdir().unwrap();
+    let fmu = fixture_fmu(directory.path(), "integrator", FIXTURE_XML, &[]);
+    let rows = run_ok(directory.path(), &oscillator_toml(&fmu, "jacobi", 100, ""));
+    // (a, b)[n+1] = [[1, h], [-h, 1]] (a, b)[n]: a rotation by -atan h scaled by sqrt(1 + h²).
+    let h: f64 = 0.1;
+    let (radius, angle) = ((1.0 + h * h).sqrt(), h.atan());
+    for (n, row) in rows.iter().enumerate() {
+        let n = n as f64;
+        assert_close(row[1], radius.powf(n) * (n * angle).cos(), "a");
+        assert_close(row[2], -radius.powf(n) * (n * angle).sin(), "b");
+    }
+}
+
+#[test]
+fn a_failing_do_step_names_component_time_and_the_fmu_message() {
+    let directory = tempfile::tempdir().unwrap();
+    let fmu = fixture_fmu(directory.path(), "integrator", FIXTURE_XML, &[]);
+    let stderr = run_err(
+        directory.path(),
+        &oscillator_toml(&fmu, "gauss-seidel", 10, ", fail_at = 0.5"),
+    );
+    assert!(
+        stderr.contains("b: fmi2DoStep returned fmi2Error at t = 0.5 s: step at t = 0.5 failed (fail_at = 0.5, 100% sure)"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_broken_zip_names_the_file() {
+    let directory = tempfile::tempdir().unwrap();
+    let fmu = directory.path().join("broken.fmu");
+    std::fs::write(&fmu, b"PK\x03\x04 this is not really a zip archive").unwrap();
+    let stderr = run_err(
+        directory.path(),
+        &oscillator_toml(&fmu, "gauss-seidel", 10, ""),
+    );
+    assert!(
+        stderr.contains(&format!(
+            "{}: not a readable FMU (zip) archive",
+            fmu.display()
+        )),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_missing_file_names_the_file() {
+    let directory = tempfile::tempdir().unwrap();
+    let fmu = directory.path().join("nowhere.fmu");
+    let stderr = run_err(
+        directory.path(),
+        &oscillator_toml(&fmu, "gauss-seidel", 10, ""),
+    );
+    assert!(
+        stderr.contains(&fmu.display().to_string()) && stderr.contains("No such file"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_missing_attribute_in_the_model_description_is_named() {
+    let directory = tempfile::tempdir().unwrap();
+    let xml = FIXTURE_XML.replacen(r#" valueReference="3""#, "", 1);
+    let fmu = fixture_fmu(directory.path(), "integrator", &xml, &[]);
+    let stderr = run_err(
+        directory.path(),
+        &oscillator_toml(&fmu, "gauss-seidel", 10, ""),
+    );
+    assert!(
+        stderr.contains(&fmu.display().to_string()) && stderr.contains("valueReference"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn malformed_xml_is_reported_with_the_file() {
+    let directory = tempfile::tempdir().unwrap();
+    let xml = FIXTURE_XML.replacen("</ModelVariables>", "", 1);
+    let fmu = fixture_fmu(directory.path(), "integrator", &xml, &[]);
+    let stderr = run_err(
+        directory.path(),
+        &oscillator_toml(&fmu, "gauss-seidel", 10, ""),
+    );
+    assert!(
+        stderr.contains(&format!("{}: modelDescription.xml", fmu.display())),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_wrong_guid_is_refused_by_the_fmu() {
+    let directory = tempfile::tempdir().unwrap();
+    let xml = FIXTURE_XML.replacen("{aquafmu-test-integrator}", "{someone-else}", 1);
+    let fmu = fixture_fmu(directory.path(), "integrator", &xml, &[]);
+    let stderr = run_err(
+        directory.path(),
+        &oscillator_toml(&fmu, "gauss-seidel", 10, ""),
+    );
+    assert!(
+        stderr.contains(
+            "fmi2Instantiate returned NULL for GUID {someone-else}: wrong GUID {someone-else}"
+        ),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_missing_fmi_function_is_named() {
+    let directory = tempfile::tempdir().unwrap();
+    let fmu = fixture_fmu(
+        directory.path(),
+        "integrator",
+        FIXTURE_XML,
+        &["-DOMIT_DIRECTIONAL_DERIVATIVE"],
+    );
+    let stderr = run_err(
+        directory.path(),
+        &oscillator_toml(&fmu, "gauss-seidel", 10, ""),
+    );
+    assert!(
+        stderr.contains("does not export fmi2GetDirectionalDerivative"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn an_unknown_variable_in_a_connection_is_named() {
+    let directory = tempfile::tempdir().unwrap();
+    let fmu = fixture_fmu(directory.path(), "integrator", FIXTURE_XML, &[]);
+    let toml = oscillator_toml(&fmu, "gauss-seidel", 10, "").replace("b.x -> a.u", "b.y -> a.u");
+    let stderr = run_err(directory.path(), &toml);
+    assert!(
+        stderr.contains(&format!(
+            "connection \"b.y -> a.u\": component \"b\" ({}) has no variable \"y\"",
+            fmu.display()
+        )),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("system.toml"),
+        "the system file is named: {stderr}"
+    );
+}
+
+#[test]
+fn causality_and_type_mismatches_are_named() {
+    let directory = tempfile::tempdir().unwrap();
+    let fmu = fixture_fmu(directory.path(), "integrator", FIXTURE_XML, &[]);
+    let base = oscillator_toml(&fmu, "gauss-seidel", 10, "");
+    let cases = [
+        (
+            base.replace("b.x -> a.u", "b.u -> a.u"),
+            "connection \"b.u -> a.u\": b.u has causality input, not output",
+        ),
+        (
+            base.replace("a.x -> b.u", "a.x -> b.gain"),
+            "connection \"a.x -> b.gain\": b.gain has causality parameter, not input",
+        ),
+        (
+            base.replace("b.x -> a.u", "b.steps -> a.u"),
+            "connection \"b.steps -> a.u\": b.steps is Integer but a.u is Real",
+        ),
+        (
+            base.replace("gain = -1.0", "gain = \"minus one\""),
+            "b.gain is Real and cannot take the value String(\"minus one\")",
+        ),
+        (
+            base.replace("gain = -1.0", "gain = -1.0, x = 2.0"),
+            "b.x has causality output, not parameter",
+        ),
+        (
+            base.replace("gain = -1.0", "gain = -1.0, mass = 2.0"),
+            "has no variable \"mass\"",
+        ),
+    ];
+    for (toml, expected) in cases {
+        let stderr = run_err(directory.path(), &toml);
+        assert!(
+            stderr.contains(expected),
+            "expected {expected:?} in {stderr}"
+        );
+    }
+}
