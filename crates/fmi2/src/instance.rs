@@ -828,33 +828,35 @@ impl Instance {
         }
     }
 
-    fn require_capability(&mut self, function: &str, serialize: bool) -> Result<(), Status> {
-        let capabilities = self.info.capabilities;
-        let supported = if serialize {
-            capabilities.can_serialize_fmu_state
-        } else {
-            capabilities.can_get_and_set_fmu_state
-        };
-        if supported {
+    /// Fails with a logged reason unless the FMU declares `canSerializeFMUstate`.
+    pub fn require_serialization(&mut self, function: &str) -> Result<(), Status> {
+        if self.info.capabilities.can_serialize_fmu_state {
             Ok(())
         } else {
-            let flag = if serialize {
-                "canSerializeFMUstate"
-            } else {
-                "canGetAndSetFMUstate"
-            };
             Err(self.fail(
                 function,
                 Status::Error,
-                format!("not supported by this FMU ({flag}=\"false\")"),
+                "not supported by this FMU (canSerializeFMUstate=\"false\")",
             ))
         }
     }
 
-    /// `fmi2GetFMUstate` / `fmi2SerializeFMUstate`: the complete state (calling-sequence
-    /// state, communication point, stop time, model state) as self-contained bytes.
-    pub fn save_state(&mut self, function: &str, serialize: bool) -> Result<Vec<u8>, Status> {
-        self.require_capability(function, serialize)?;
+    fn require_get_and_set(&mut self, function: &str) -> Result<(), Status> {
+        if self.info.capabilities.can_get_and_set_fmu_state {
+            Ok(())
+        } else {
+            Err(self.fail(
+                function,
+                Status::Error,
+                "not supported by this FMU (canGetAndSetFMUstate=\"false\")",
+            ))
+        }
+    }
+
+    /// `fmi2GetFMUstate`: the complete state (calling-sequence state, communication point,
+    /// stop time, model state) as self-contained bytes, which are also the serialised form.
+    pub fn save_state(&mut self, function: &str) -> Result<Vec<u8>, Status> {
+        self.require_get_and_set(function)?;
         let model_bytes = self
             .model
             .save_state()
@@ -909,10 +911,10 @@ impl Instance {
         })
     }
 
-    /// `fmi2SetFMUstate` / `fmi2DeSerializeFMUstate` + set: restores a saved state, including
-    /// the calling-sequence state (so it also leaves the error state).
-    pub fn load_state(&mut self, function: &str, bytes: &[u8], serialize: bool) -> Status {
-        if let Err(status) = self.require_capability(function, serialize) {
+    /// `fmi2SetFMUstate`: restores a saved state, including the calling-sequence state (so it
+    /// also leaves the error state).
+    pub fn load_state(&mut self, function: &str, bytes: &[u8]) -> Status {
+        if let Err(status) = self.require_get_and_set(function) {
             return status;
         }
         let saved = match self.parse_state(bytes) {

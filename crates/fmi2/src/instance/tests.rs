@@ -449,7 +449,7 @@ fn state_round_trip_reproduces_the_run_bit_for_bit() {
     for n in 0..5 {
         assert_eq!(instance.do_step(n as f64 * 0.1, 0.1), Status::Ok);
     }
-    let saved = instance.save_state("fmi2GetFMUstate", false).unwrap();
+    let saved = instance.save_state("fmi2GetFMUstate").unwrap();
     let run = |instance: &mut Instance| {
         let mut trace = Vec::new();
         for n in 5..10 {
@@ -459,20 +459,14 @@ fn state_round_trip_reproduces_the_run_bit_for_bit() {
         trace
     };
     let first = run(&mut instance);
-    assert_eq!(
-        instance.load_state("fmi2SetFMUstate", &saved, false),
-        Status::Ok
-    );
+    assert_eq!(instance.load_state("fmi2SetFMUstate", &saved), Status::Ok);
     assert!((instance.time() - 0.5).abs() < 1e-15);
     assert_eq!(run(&mut instance), first);
 
     // a second instance restores the serialised bytes, even from its error state
     let (mut other, _) = new_instance(false);
     assert_eq!(other.do_step(0.0, 0.1), Status::Error);
-    assert_eq!(
-        other.load_state("fmi2DeSerializeFMUstate", &saved, true),
-        Status::Ok
-    );
+    assert_eq!(other.load_state("fmi2SetFMUstate", &saved), Status::Ok);
     assert_eq!(other.phase(), Phase::StepComplete);
     assert_eq!(run(&mut other), first);
 }
@@ -480,9 +474,9 @@ fn state_round_trip_reproduces_the_run_bit_for_bit() {
 #[test]
 fn corrupt_or_foreign_states_are_refused() {
     let (mut instance, recorder) = initialised();
-    let saved = instance.save_state("fmi2GetFMUstate", false).unwrap();
+    let saved = instance.save_state("fmi2GetFMUstate").unwrap();
     assert_eq!(
-        instance.load_state("fmi2SetFMUstate", &saved[..saved.len() - 1], false),
+        instance.load_state("fmi2SetFMUstate", &saved[..saved.len() - 1]),
         Status::Error
     );
     assert!(recorder.last().contains("truncated"), "{}", recorder.last());
@@ -498,7 +492,7 @@ fn corrupt_or_foreign_states_are_refused() {
         Status::Error
     );
     assert_eq!(
-        instance.load_state("fmi2SetFMUstate", &saved, false),
+        instance.load_state("fmi2SetFMUstate", &saved),
         Status::Ok,
         "the good state still restores"
     );
