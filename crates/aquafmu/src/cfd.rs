@@ -1,10 +1,340 @@
-//! The `cfd` subcommand (being written).
+//! `aquafmu cfd`: the validation cases of the LBM solver (issue 3).
+//!
+//! - `poiseuille`: body-force channel flow at 8, 16, 32 cells, L2 error and observed order.
+//! - `cylinder --re R`: quasi-2-D flow past a circular cylinder (periodic span), immersed
+//!   boundary, velocity inlet, zero-gradient outlet, free-slip side walls; prints C_d, L_w/D
+//!   (steady) or C_d, C_l amplitude and St (unsteady).
+//! - `sphere --re R`: 3-D flow past a sphere, free-slip side walls; C_d (vs Schiller-Naumann)
+//!   and L_w/D.
+//!
+//! Every case is made dimensionless with D = 1 m, U = 1 m/s, ν = U D / Re, ρ = 1000 kg/m³.
+//! Progress bars go to stderr; tables or one JSON document (`--json`) to stdout.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use lbm::cases::{self, BodyFlow, Shape};
+use lbm::{Collision, Real};
+use serde::Serialize;
 
 /// Options of `aquafmu cfd`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The case to run.
+    #[command(subcommand)]
+    pub case: Case,
+    /// Print one JSON document instead of a table.
+    #[arg(long, global = true)]
+    pub json: bool,
+}
+
+/// The CFD cases.
+#[derive(clap::Subcommand)]
+pub enum Case {
+    /// Body-force Poiseuille flow: second-order convergence of the profile.
+    Poiseuille,
+    /// Flow past a circular cylinder (quasi-2-D, periodic span).
+    Cylinder(BodyArgs),
+    /// Flow past a sphere.
+    Sphere(BodyArgs),
+}
+
+/// Collision operator choice on the command line.
+#[derive(Clone, Copy, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OperatorArg {
+    /// BGK (the paper's operator).
+    Bgk,
+    /// Two relaxation times, Λ = 3/16.
+    Trt,
+}
+
+/// Storage precision on the command line.
+#[derive(Clone, Copy, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PrecisionArg {
+    /// 32-bit populations.
+    F32,
+    /// 64-bit populations.
+    F64,
+}
+
+/// Options of the cylinder and sphere cases.
+#[derive(clap::Args, Clone)]
+pub struct BodyArgs {
+    /// Reynolds number U D / ν.
+    #[arg(long)]
+    pub re: f64,
+    /// Diameter in lattice cells.
+    #[arg(long)]
+    pub d_cells: Option<usize>,
+    /// Lattice velocity of the free stream (Mach = this × √3).
+    #[arg(long, default_value_t = 0.1)]
+    pub u_lattice: f64,
+    /// Domain length (streamwise) in diameters.
+    #[arg(long)]
+    pub length: Option<f64>,
+    /// Domain width (cross-stream) in diameters.
+    #[arg(long)]
+    pub width: Option<f64>,
+    /// Distance from the inlet to the body centre in diameters.
+    #[arg(long)]
+    pub upstream: Option<f64>,
+    /// Cylinder span in cells (periodic).
+    #[arg(long, default_value_t = 2)]
+    pub span: usize,
+    /// Simulated time in convective units D/U (steady cases stop earlier once converged).
+    #[arg(long)]
+    pub time: Option<f64>,
+    /// Collision operator.
+    #[arg(long, value_enum, default_value_t = OperatorArg::Bgk)]
+    pub operator: OperatorArg,
+    /// Storage precision.
+    #[arg(long, value_enum, default_value_t = PrecisionArg::F64)]
+    pub precision: PrecisionArg,
+    /// Multi-direct-forcing iterations per step.
+    #[arg(long, default_value_t = 3)]
+    pub mdf: usize,
+    /// Marker spacing in lattice cells.
+    #[arg(long, default_value_t = 0.8)]
+    pub marker_spacing: f64,
+    /// Directory for the force series (CSV), the final field (.vti) and the markers (.vtp).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
 
 /// Runs `aquafmu cfd`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("aquafmu cfd is not built yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    match args.case {
+        Case::Poiseuille => poiseuille(args.json),
+        Case::Cylinder(b) => body_case(Shape::Cylinder, &b, args.json),
+        Case::Sphere(b) => body_case(Shape::Sphere, &b, args.json),
+    }
+}
+
+#[derive(Serialize)]
+struct PoiseuilleReport {
+    case: &'static str,
+    cells: Vec<usize>,
+    l2_error: Vec<f64>,
+    order: Vec<f64>,
+}
+
+fn poiseuille(json: bool) -> anyhow::Result<()> {
+    let cells = vec![8, 16, 32, 64];
+    let bar = ProgressBar::new(cells.len() as u64).with_message("poiseuille");
+    let mut l2_error = Vec::new();
+    for &n in &cells {
+        l2_error.push(cases::poiseuille_error::<f64>(n, Collision::BGK)?);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let order: Vec<f64> = l2_error.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    let report = PoiseuilleReport {
+        case: "poiseuille",
+        cells,
+        l2_error,
+        order,
+    };
+    if json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        println!("Poiseuille (BGK, tau = 0.9, half-way bounce-back walls, body force)");
+        println!("{:>6} {:>12} {:>8}", "cells", "L2 error", "order");
+        for (k, n) in report.cells.iter().enumerate() {
+            let order = if k == 0 {
+                String::from("-")
+            } else {
+                format!("{:.3}", report.order[k - 1])
+            };
+            println!("{n:>6} {:>12.4e} {order:>8}", report.l2_error[k]);
+        }
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct BodyReport {
+    case: &'static str,
+    re: f64,
+    d_cells: usize,
+    cd: f64,
+    lw_d: Option<f64>,
+    cl_amp: Option<f64>,
+    st: Option<f64>,
+    /// Schiller-Naumann for the sphere, the mean of Table 1's references for the cylinder.
+    cd_reference: Option<f64>,
+    converged: Option<bool>,
+    cells: [usize; 3],
+    blockage: f64,
+    u_lattice: f64,
+    tau: f64,
+    operator: OperatorArg,
+    precision: PrecisionArg,
+    time_d_over_u: f64,
+    steps: u64,
+    wall_seconds: f64,
+    mlups: f64,
+}
+
+fn body_case(shape: Shape, args: &BodyArgs, json: bool) -> anyhow::Result<()> {
+    let mut case = BodyFlow::new(shape, args.re);
+    if let Some(d) = args.d_cells {
+        case.d_cells = d;
+    }
+    case.u_lattice = args.u_lattice;
+    case.length = args.length.unwrap_or(case.length);
+    case.width = args.width.unwrap_or(case.width);
+    case.upstream = args.upstream.unwrap_or(case.upstream);
+    case.span = args.span;
+    case.time = args.time.unwrap_or(case.time);
+    case.collision = match args.operator {
+        OperatorArg::Bgk => Collision::BGK,
+        OperatorArg::Trt => Collision::TRT,
+    };
+    case.mdf = args.mdf;
+    case.marker_spacing = args.marker_spacing;
+    let report = match args.precision {
+        PrecisionArg::F32 => simulate::<f32>(&case, args)?,
+        PrecisionArg::F64 => simulate::<f64>(&case, args)?,
+    };
+    if json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        let opt = |v: Option<f64>| v.map_or_else(|| String::from("-"), |v| format!("{v:.4}"));
+        println!(
+            "{} Re = {}, D = {} cells, domain {:?} cells, blockage {:.1} %, u_lat = {}, tau = {:.4}, {}, {}",
+            report.case,
+            report.re,
+            report.d_cells,
+            report.cells,
+            100.0 * report.blockage,
+            report.u_lattice,
+            report.tau,
+            case.collision.name(),
+            match report.precision {
+                PrecisionArg::F32 => "f32",
+                PrecisionArg::F64 => "f64",
+            }
+        );
+        println!(
+            "  C_d = {:.4} (reference {}), L_w/D = {}, C_l amplitude = {}, St = {}",
+            report.cd,
+            opt(report.cd_reference),
+            opt(report.lw_d),
+            opt(report.cl_amp),
+            opt(report.st)
+        );
+        println!(
+            "  {:.1} D/U in {} steps, {:.0} s wall, {:.1} MLUPS",
+            report.time_d_over_u, report.steps, report.wall_seconds, report.mlups
+        );
+    }
+    Ok(())
+}
+
+fn simulate<R: Real>(case: &BodyFlow, args: &BodyArgs) -> anyhow::Result<BodyReport> {
+    let name = if case.shape == Shape::Cylinder {
+        "cylinder"
+    } else {
+        "sphere"
+    };
+    let bar = ProgressBar::new(1);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{elapsed_precise}] {bar:40} {pos}/{len} steps, {msg} (eta {eta})",
+        )
+        .map_err(|e| anyhow::anyhow!("progress style: {e}"))?,
+    );
+    bar.set_prefix(format!("{name} Re {}", case.re));
+    let start = std::time::Instant::now();
+    let mut logged = 0;
+    let result = cases::run_body_flow::<R>(case, |p| {
+        bar.set_length(p.total);
+        bar.set_position(p.step);
+        bar.set_message(format!("C_d {:.4} C_l {:+.4}", p.cd, p.cl));
+        // without a terminal the bar is hidden: log a line every 5 %
+        let pct = 20 * p.step / p.total.max(1);
+        if bar.is_hidden() && pct > logged {
+            logged = pct;
+            eprintln!(
+                "{name} Re {}: step {}/{} ({:.0} s), C_d {:.4}, C_l {:+.4}",
+                case.re,
+                p.step,
+                p.total,
+                start.elapsed().as_secs_f64(),
+                p.cd,
+                p.cl
+            );
+        }
+    })
+    .with_context(|| format!("{name} at Re {}", case.re))?;
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let unsteady = case.unsteady();
+    if !unsteady && !result.converged {
+        eprintln!(
+            "warning: C_d not converged to 1e-4 within {} D/U",
+            case.time
+        );
+    }
+    if let Some(dir) = &args.out {
+        write_outputs(dir, name, case.re, &result)?;
+    }
+    let fluid = &result.fluid;
+    let [nx, ny, nz] = case.cells();
+    Ok(BodyReport {
+        case: name,
+        re: case.re,
+        d_cells: case.d_cells,
+        cd: result.cd,
+        lw_d: result.lw_d,
+        cl_amp: result.cl_amp,
+        st: result.st,
+        cd_reference: match case.shape {
+            Shape::Sphere => Some(cases::schiller_naumann(case.re)),
+            Shape::Cylinder if case.re == 40.0 => Some(1.60),
+            Shape::Cylinder if case.re == 100.0 => Some(1.43),
+            Shape::Cylinder => None,
+        },
+        converged: (!unsteady).then_some(result.converged),
+        cells: [nx, ny, nz],
+        blockage: case.blockage(),
+        u_lattice: case.u_lattice,
+        tau: fluid.tau(),
+        operator: args.operator,
+        precision: args.precision,
+        time_d_over_u: fluid.time(),
+        steps: fluid.steps(),
+        wall_seconds: wall,
+        mlups: (nx * ny * nz) as f64 * fluid.steps() as f64 / wall / 1e6,
+    })
+}
+
+fn write_outputs<R: Real>(
+    dir: &std::path::Path,
+    name: &str,
+    re: f64,
+    result: &cases::BodyResult<R>,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let stem = format!("{name}_re{re}");
+    let mut csv = csv::Writer::from_path(dir.join(format!("{stem}_forces.csv")))?;
+    csv.write_record(["t_u_over_d", "cd", "cl"])?;
+    for (t, cd, cl) in &result.series {
+        csv.write_record([t.to_string(), cd.to_string(), cl.to_string()])?;
+    }
+    csv.flush()?;
+    let mut vti = BufWriter::new(File::create(dir.join(format!("{stem}.vti")))?);
+    lbm::io::write_vti(&mut vti, &result.fluid.fields())?;
+    let mut vtp = BufWriter::new(File::create(dir.join(format!("{stem}_markers.vtp")))?);
+    lbm::io::write_vtp(
+        &mut vtp,
+        &result.markers,
+        Some(&result.ib.marker_forces(&result.fluid)),
+    )?;
+    Ok(())
 }

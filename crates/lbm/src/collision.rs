@@ -46,18 +46,30 @@ pub struct Collision {
 
 impl Collision {
     /// Plain BGK.
-    pub const BGK: Self = Self { operator: Operator::Bgk, smagorinsky: None };
+    pub const BGK: Self = Self {
+        operator: Operator::Bgk,
+        smagorinsky: None,
+    };
     /// TRT with Λ = 3/16.
-    pub const TRT: Self = Self { operator: Operator::Trt { magic: 3.0 / 16.0 }, smagorinsky: None };
+    pub const TRT: Self = Self {
+        operator: Operator::Trt { magic: 3.0 / 16.0 },
+        smagorinsky: None,
+    };
 
     /// BGK with the Smagorinsky model.
     pub fn bgk_les(c_s: f64) -> Self {
-        Self { operator: Operator::Bgk, smagorinsky: Some(c_s) }
+        Self {
+            operator: Operator::Bgk,
+            smagorinsky: Some(c_s),
+        }
     }
 
     /// TRT with the Smagorinsky model.
     pub fn trt_les(c_s: f64) -> Self {
-        Self { operator: Operator::Trt { magic: 3.0 / 16.0 }, smagorinsky: Some(c_s) }
+        Self {
+            operator: Operator::Trt { magic: 3.0 / 16.0 },
+            smagorinsky: Some(c_s),
+        }
     }
 
     /// A short name for reports, e.g. `"bgk"`, `"trt+les"`.
@@ -87,7 +99,9 @@ impl Collision {
     pub fn validate(&self, tau: f64) -> Result<(), LbmError> {
         if let Operator::Trt { magic } = self.operator {
             if !(magic > 0.0 && magic.is_finite()) {
-                return Err(LbmError::InvalidParameter(format!("TRT magic number {magic} must be > 0")));
+                return Err(LbmError::InvalidParameter(format!(
+                    "TRT magic number {magic} must be > 0"
+                )));
             }
         }
         if let Some(c) = self.smagorinsky {
@@ -98,7 +112,11 @@ impl Collision {
             }
         }
         if !(tau >= self.min_tau()) {
-            return Err(LbmError::RelaxationTooClose { tau, min_tau: self.min_tau(), operator: self.name() });
+            return Err(LbmError::RelaxationTooClose {
+                tau,
+                min_tau: self.min_tau(),
+                operator: self.name(),
+            });
         }
         Ok(())
     }
@@ -138,7 +156,9 @@ impl<R: Real> KernelParams<R> {
 }
 
 /// Weights of the nine opposite pairs `(2k+1, 2k+2)`.
-const PAIR_W: [f64; 9] = [W_FACE, W_FACE, W_FACE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE];
+const PAIR_W: [f64; 9] = [
+    W_FACE, W_FACE, W_FACE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE,
+];
 
 /// Collides `W` cells in place (post-streaming → post-collision populations, deviation form).
 ///
@@ -148,7 +168,13 @@ const PAIR_W: [f64; 9] = [W_FACE, W_FACE, W_FACE, W_EDGE, W_EDGE, W_EDGE, W_EDGE
 /// Mach limit. The loop body is branch-free so that the compiler vectorises it over the `W`
 /// cells.
 #[inline(always)]
-pub(crate) fn collide<R: Real, const W: usize, const TRT: bool, const LES: bool, const FORCED: bool>(
+pub(crate) fn collide<
+    R: Real,
+    const W: usize,
+    const TRT: bool,
+    const LES: bool,
+    const FORCED: bool,
+>(
     g: &mut [[R; W]; 19],
     force: &[[R; W]; 3],
     k: &KernelParams<R>,
@@ -168,7 +194,8 @@ pub(crate) fn collide<R: Real, const W: usize, const TRT: bool, const LES: bool,
         let rho = one + rho_dev;
         let jx = (f[1] - f[2]) + (f[7] - f[8]) + (f[9] - f[10]) + (f[11] - f[12]) + (f[13] - f[14]);
         let jy = (f[3] - f[4]) + (f[7] - f[8]) - (f[9] - f[10]) + (f[15] - f[16]) + (f[17] - f[18]);
-        let jz = (f[5] - f[6]) + (f[11] - f[12]) - (f[13] - f[14]) + (f[15] - f[16]) - (f[17] - f[18]);
+        let jz =
+            (f[5] - f[6]) + (f[11] - f[12]) - (f[13] - f[14]) + (f[15] - f[16]) - (f[17] - f[18]);
         let (fx, fy, fz) = if FORCED {
             (force[0][l], force[1][l], force[2][l])
         } else {
@@ -176,14 +203,28 @@ pub(crate) fn collide<R: Real, const W: usize, const TRT: bool, const LES: bool,
         };
         let inv_rho = one / rho;
         let (ux, uy, uz) = if FORCED {
-            ((jx + half * fx) * inv_rho, (jy + half * fy) * inv_rho, (jz + half * fz) * inv_rho)
+            (
+                (jx + half * fx) * inv_rho,
+                (jy + half * fy) * inv_rho,
+                (jz + half * fz) * inv_rho,
+            )
         } else {
             (jx * inv_rho, jy * inv_rho, jz * inv_rho)
         };
         let u2 = ux * ux + uy * uy + uz * uz;
         bad |= !(rho > R::ZERO) | !(u2 <= k.u2_limit);
 
-        let cu = [ux, uy, uz, ux + uy, ux - uy, ux + uz, ux - uz, uy + uz, uy - uz];
+        let cu = [
+            ux,
+            uy,
+            uz,
+            ux + uy,
+            ux - uy,
+            ux + uz,
+            ux - uz,
+            uy + uz,
+            uy - uz,
+        ];
         // geq_i = sym ± asym
         let base = rho_dev - R::of(1.5) * rho * u2;
         let rho45 = R::of(4.5) * rho;
@@ -193,17 +234,26 @@ pub(crate) fn collide<R: Real, const W: usize, const TRT: bool, const LES: bool,
         let geq0 = w0 * base;
 
         let (omega_plus, omega_minus) = if LES {
-            let s: [R; 9] = core::array::from_fn(|p| f[2 * p + 1] + f[2 * p + 2] - (sym[p] + sym[p]));
+            let s: [R; 9] =
+                core::array::from_fn(|p| f[2 * p + 1] + f[2 * p + 2] - (sym[p] + sym[p]));
             let pxx = s[0] + s[3] + s[4] + s[5] + s[6];
             let pyy = s[1] + s[3] + s[4] + s[7] + s[8];
             let pzz = s[2] + s[5] + s[6] + s[7] + s[8];
             let pxy = s[3] - s[4];
             let pxz = s[5] - s[6];
             let pyz = s[7] - s[8];
-            let pp = pxx * pxx + pyy * pyy + pzz * pzz + R::of(2.0) * (pxy * pxy + pxz * pxz + pyz * pyz);
-            let tau = half * (k.tau0 + (k.tau0 * k.tau0 + k.les_coefficient * pp.sqrt() * inv_rho).sqrt());
+            let pp = pxx * pxx
+                + pyy * pyy
+                + pzz * pzz
+                + R::of(2.0) * (pxy * pxy + pxz * pxz + pyz * pyz);
+            let tau = half
+                * (k.tau0 + (k.tau0 * k.tau0 + k.les_coefficient * pp.sqrt() * inv_rho).sqrt());
             let op = one / tau;
-            let om = if TRT { one / (k.magic / (tau - half) + half) } else { op };
+            let om = if TRT {
+                one / (k.magic / (tau - half) + half)
+            } else {
+                op
+            };
             (op, om)
         } else {
             (k.omega_plus, k.omega_minus)
@@ -215,7 +265,17 @@ pub(crate) fn collide<R: Real, const W: usize, const TRT: bool, const LES: bool,
         if FORCED {
             let uf = ux * fx + uy * fy + uz * fz;
             out0 += src_plus * (-three * w0 * uf);
-            let cf = [fx, fy, fz, fx + fy, fx - fy, fx + fz, fx - fz, fy + fz, fy - fz];
+            let cf = [
+                fx,
+                fy,
+                fz,
+                fx + fy,
+                fx - fy,
+                fx + fz,
+                fx - fz,
+                fy + fz,
+                fy - fz,
+            ];
             for p in 0..9 {
                 let (a, b) = (f[2 * p + 1], f[2 * p + 2]);
                 let gp = half * (a + b);
@@ -274,7 +334,12 @@ mod tests {
         assert!((rho1 - rho0).abs() < 1e-14, "mass not conserved");
         for a in 0..3 {
             // Guo: momentum changes by exactly the force
-            assert!((j1[a] - j0[a] - force[a][0]).abs() < 1e-14, "momentum {a}: {} vs {}", j1[a] - j0[a], force[a][0]);
+            assert!(
+                (j1[a] - j0[a] - force[a][0]).abs() < 1e-14,
+                "momentum {a}: {} vs {}",
+                j1[a] - j0[a],
+                force[a][0]
+            );
         }
     }
 
@@ -307,10 +372,18 @@ mod tests {
         let k = KernelParams::<f64>::new(&Collision::BGK, 0.8, 0.3);
         let mut g = sample();
         g[3][0] = f64::NAN;
-        assert!(collide::<f64, 1, false, false, false>(&mut g, &[[0.0]; 3], &k));
+        assert!(collide::<f64, 1, false, false, false>(
+            &mut g,
+            &[[0.0]; 3],
+            &k
+        ));
         let mut fast = sample();
         fast[1][0] += 0.3; // u_x ≈ 0.3 > 0.3 c_s
-        assert!(collide::<f64, 1, false, false, false>(&mut fast, &[[0.0]; 3], &k));
+        assert!(collide::<f64, 1, false, false, false>(
+            &mut fast,
+            &[[0.0]; 3],
+            &k
+        ));
     }
 
     #[test]

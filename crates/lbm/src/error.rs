@@ -51,13 +51,23 @@ impl fmt::Display for LbmError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::InvalidParameter(what) => write!(f, "invalid LBM parameter: {what}"),
-            Self::RelaxationTooClose { tau, min_tau, operator } => write!(
+            Self::RelaxationTooClose {
+                tau,
+                min_tau,
+                operator,
+            } => write!(
                 f,
                 "relaxation time tau = {tau:.6} is too close to 0.5 for the {operator} operator \
                  (needs tau >= {min_tau}); raise the lattice velocity, coarsen dx, lower the \
                  Reynolds number, or use TRT / the Smagorinsky model"
             ),
-            Self::Diverged { step, time, cell, position, reason } => write!(
+            Self::Diverged {
+                step,
+                time,
+                cell,
+                position,
+                reason,
+            } => write!(
                 f,
                 "LBM diverged at step {step} (t = {time:.6e} s) in cell {cell:?} \
                  (x = {:.4e}, {:.4e}, {:.4e} m): {reason}",

@@ -110,7 +110,8 @@ impl Fields {
             a[axis] = lo;
             b[axis] = hi;
             let span = (hi - lo) as f64 * self.dx;
-            (self.velocity[id(b[0], b[1], b[2])][comp] - self.velocity[id(a[0], a[1], a[2])][comp]) / span
+            (self.velocity[id(b[0], b[1], b[2])][comp] - self.velocity[id(a[0], a[1], a[2])][comp])
+                / span
         };
         let mut out = vec![[0.0; 3]; self.velocity.len()];
         for z in 0..nz {
@@ -166,13 +167,18 @@ impl<R: Real> Fluid<R> {
     pub fn new(config: FluidConfig) -> Result<Self, LbmError> {
         let [nx, ny, nz] = config.size;
         if nx == 0 || ny == 0 || nz == 0 {
-            return Err(LbmError::InvalidParameter(format!("empty lattice {:?}", config.size)));
+            return Err(LbmError::InvalidParameter(format!(
+                "empty lattice {:?}",
+                config.size
+            )));
         }
         let cells = nx
             .checked_mul(ny)
             .and_then(|v| v.checked_mul(nz))
             .filter(|c| c.checked_mul(2 * Q * core::mem::size_of::<R>()).is_some())
-            .ok_or_else(|| LbmError::InvalidParameter(format!("lattice {:?} too large", config.size)))?;
+            .ok_or_else(|| {
+                LbmError::InvalidParameter(format!("lattice {:?} too large", config.size))
+            })?;
         for axis in 0..3 {
             let (lo, hi) = (config.faces[2 * axis], config.faces[2 * axis + 1]);
             if (lo == Boundary::Periodic) != (hi == Boundary::Periodic) {
@@ -182,12 +188,17 @@ impl<R: Real> Fluid<R> {
             }
         }
         if !(config.mach_limit > 0.0) {
-            return Err(LbmError::InvalidParameter(format!("mach_limit {} must be > 0", config.mach_limit)));
+            return Err(LbmError::InvalidParameter(format!(
+                "mach_limit {} must be > 0",
+                config.mach_limit
+            )));
         }
         let tau = config.units.tau();
         config.collision.validate(tau)?;
         let units = config.units;
-        let body = config.body_force.map(|f| R::of(units.force_density_to_lattice(f)));
+        let body = config
+            .body_force
+            .map(|f| R::of(units.force_density_to_lattice(f)));
         let inlet = config.faces.map(|b| match b {
             Boundary::Velocity(u) => u.map(|c| units.velocity_to_lattice(c)),
             _ => [0.0; 3],
@@ -271,7 +282,11 @@ impl<R: Real> Fluid<R> {
                 }
             }
         }
-        self.solid = if solid.iter().any(|&s| s) { solid } else { Vec::new() };
+        self.solid = if solid.iter().any(|&s| s) {
+            solid
+        } else {
+            Vec::new()
+        };
         self.classify_rows();
     }
 
@@ -312,23 +327,27 @@ impl<R: Real> Fluid<R> {
         let units = self.config.units;
         let plane = Q * nx * ny;
         let solid = &self.solid;
-        self.src.par_chunks_mut(plane).enumerate().for_each(|(z, chunk)| {
-            for y in 0..ny {
-                for x in 0..nx {
-                    let cell = (z * ny + y) * nx + x;
-                    let u = if !solid.is_empty() && solid[cell] {
-                        [0.0; 3]
-                    } else {
-                        velocity([x, y, z]).map(|c| units.velocity_to_lattice(c))
-                    };
-                    let u2: f64 = u.iter().map(|c| c * c).sum();
-                    for q in 0..Q {
-                        let cu: f64 = (0..3).map(|a| f64::from(C[q][a]) * u[a]).sum();
-                        chunk[(q * ny + y) * nx + x] = R::of(W[q] * (3.0 * cu + 4.5 * cu * cu - 1.5 * u2));
+        self.src
+            .par_chunks_mut(plane)
+            .enumerate()
+            .for_each(|(z, chunk)| {
+                for y in 0..ny {
+                    for x in 0..nx {
+                        let cell = (z * ny + y) * nx + x;
+                        let u = if !solid.is_empty() && solid[cell] {
+                            [0.0; 3]
+                        } else {
+                            velocity([x, y, z]).map(|c| units.velocity_to_lattice(c))
+                        };
+                        let u2: f64 = u.iter().map(|c| c * c).sum();
+                        for q in 0..Q {
+                            let cu: f64 = (0..3).map(|a| f64::from(C[q][a]) * u[a]).sum();
+                            chunk[(q * ny + y) * nx + x] =
+                                R::of(W[q] * (3.0 * cu + 4.5 * cu * cu - 1.5 * u2));
+                        }
                     }
                 }
-            }
-        });
+            });
         self.dst.copy_from_slice(&self.src);
     }
 
@@ -461,7 +480,8 @@ impl<R: Real> Fluid<R> {
         for z in 0..nz {
             for y in 0..ny {
                 for x in 0..nx {
-                    let g: [f64; Q] = core::array::from_fn(|q| dst[self.index(x, y, z, q)].to_f64());
+                    let g: [f64; Q] =
+                        core::array::from_fn(|q| dst[self.index(x, y, z, q)].to_f64());
                     let (rho, j) = raw_moments(&g);
                     let mach = (j.iter().map(|c| c * c).sum::<f64>()).sqrt() / rho * 3f64.sqrt();
                     let reason = if g.iter().any(|v| !v.is_finite()) {
@@ -479,7 +499,13 @@ impl<R: Real> Fluid<R> {
         }
         // The kernel's check uses the pre-collision velocity with the half force; if the
         // post-collision state looks sane everywhere, report the largest Mach number.
-        self.diverged([0, 0, 0], Divergence::MachAboveLimit { mach: f64::NAN, limit })
+        self.diverged(
+            [0, 0, 0],
+            Divergence::MachAboveLimit {
+                mach: f64::NAN,
+                limit,
+            },
+        )
     }
 
     fn diverged(&self, cell: [usize; 3], reason: Divergence) -> LbmError {
@@ -522,7 +548,10 @@ impl<R: Real> Fluid<R> {
             .map(|i| {
                 let cell = [i % nx, (i / nx) % ny, i / (nx * ny)];
                 if self.is_solid(cell) {
-                    Moments { density: self.config.units.density, velocity: [0.0; 3] }
+                    Moments {
+                        density: self.config.units.density,
+                        velocity: [0.0; 3],
+                    }
                 } else {
                     self.moments(cell)
                 }
@@ -546,7 +575,9 @@ impl<R: Real> Fluid<R> {
                 if self.is_solid(cell) {
                     0.0
                 } else {
-                    let g: [f64; Q] = core::array::from_fn(|q| self.src[self.index(cell[0], cell[1], cell[2], q)].to_f64());
+                    let g: [f64; Q] = core::array::from_fn(|q| {
+                        self.src[self.index(cell[0], cell[1], cell[2], q)].to_f64()
+                    });
                     raw_moments(&g).0
                 }
             })
@@ -635,7 +666,8 @@ fn cell_general<R: Real, const TRT: bool, const LES: bool>(
     }
     let mut g: [[R; 1]; Q] = core::array::from_fn(|q| [pull(ctx, x, y, z, q)]);
     let bad = if ctx.has_body || ctx.force_rows[z * ny + y] {
-        let f: [[R; 1]; 3] = core::array::from_fn(|c| [ctx.force[((z * 3 + c) * ny + y) * nx + x] + ctx.body[c]]);
+        let f: [[R; 1]; 3] =
+            core::array::from_fn(|c| [ctx.force[((z * 3 + c) * ny + y) * nx + x] + ctx.body[c]]);
         collide::<R, 1, TRT, LES, true>(&mut g, &f, &ctx.params)
     } else {
         collide::<R, 1, TRT, LES, false>(&mut g, &[[R::ZERO]; 3], &ctx.params)
@@ -646,7 +678,11 @@ fn cell_general<R: Real, const TRT: bool, const LES: bool>(
     bad
 }
 
-fn plane_step<R: Real, const TRT: bool, const LES: bool>(ctx: &StepCtx<'_, R>, z: usize, out: &mut [R]) -> bool {
+fn plane_step<R: Real, const TRT: bool, const LES: bool>(
+    ctx: &StepCtx<'_, R>,
+    z: usize,
+    out: &mut [R],
+) -> bool {
     let [nx, ny, _] = ctx.size;
     let mut bad = false;
     for y in 0..ny {

@@ -57,16 +57,30 @@ impl Markers {
                 let z = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
                 let r = (1.0 - z * z).sqrt();
                 let phi = golden * k as f64;
-                [centre[0] + radius * r * phi.cos(), centre[1] + radius * r * phi.sin(), centre[2] + radius * z]
+                [
+                    centre[0] + radius * r * phi.cos(),
+                    centre[1] + radius * r * phi.sin(),
+                    centre[2] + radius * z,
+                ]
             })
             .collect();
-        Self { positions, velocities: vec![[0.0; 3]; n], areas: vec![area / n as f64; n] }
+        Self {
+            positions,
+            velocities: vec![[0.0; 3]; n],
+            areas: vec![area / n as f64; n],
+        }
     }
 
     /// Markers on a circular cylinder with its axis along z through `(centre[0], centre[1])`,
     /// one ring per z layer `z_k = centre[2] + k · layer`, `k = 0..layers`, about `spacing`
     /// apart along the circumference, at rest.
-    pub fn cylinder_z(centre: [f64; 3], radius: f64, spacing: f64, layer: f64, layers: usize) -> Self {
+    pub fn cylinder_z(
+        centre: [f64; 3],
+        radius: f64,
+        spacing: f64,
+        layer: f64,
+        layers: usize,
+    ) -> Self {
         let per_ring = ((2.0 * core::f64::consts::PI * radius / spacing).ceil() as usize).max(4);
         let area = 2.0 * core::f64::consts::PI * radius * layer / per_ring as f64;
         let mut m = Self::default();
@@ -109,7 +123,8 @@ impl Markers {
     }
 
     fn validate(&self) -> Result<(), LbmError> {
-        if self.velocities.len() != self.positions.len() || self.areas.len() != self.positions.len() {
+        if self.velocities.len() != self.positions.len() || self.areas.len() != self.positions.len()
+        {
             return Err(LbmError::InvalidParameter(format!(
                 "markers: {} positions, {} velocities, {} areas",
                 self.positions.len(),
@@ -119,9 +134,14 @@ impl Markers {
         }
         if let Some(k) = (0..self.len()).find(|&k| {
             !(self.areas[k] >= 0.0)
-                || self.positions[k].iter().chain(&self.velocities[k]).any(|v| !v.is_finite())
+                || self.positions[k]
+                    .iter()
+                    .chain(&self.velocities[k])
+                    .any(|v| !v.is_finite())
         }) {
-            return Err(LbmError::InvalidParameter(format!("marker {k} has a non-finite value or negative area")));
+            return Err(LbmError::InvalidParameter(format!(
+                "marker {k} has a non-finite value or negative area"
+            )));
         }
         Ok(())
     }
@@ -180,12 +200,20 @@ impl ImmersedBoundary {
     pub fn marker_forces<R: Real>(&self, fluid: &Fluid<R>) -> Vec<[f64; 3]> {
         let u = fluid.units();
         let scale = u.density * u.dx / (u.dt * u.dt);
-        self.marker_force.iter().map(|f| f.map(|c| c * scale)).collect()
+        self.marker_force
+            .iter()
+            .map(|f| f.map(|c| c * scale))
+            .collect()
     }
 
     /// Computes the forcing for the next fluid step (see the module docs), adds it to the
     /// fluid's force field and returns the load on the body about `centre` [m].
-    pub fn apply<R: Real>(&mut self, fluid: &mut Fluid<R>, markers: &Markers, centre: [f64; 3]) -> Result<Load, LbmError> {
+    pub fn apply<R: Real>(
+        &mut self,
+        fluid: &mut Fluid<R>,
+        markers: &Markers,
+        centre: [f64; 3],
+    ) -> Result<Load, LbmError> {
         markers.validate()?;
         let units = *fluid.units();
         let size = fluid.size();
@@ -211,8 +239,14 @@ impl ImmersedBoundary {
                 for (dy, wy) in weights[1].iter().enumerate() {
                     for (dx, wx) in weights[0].iter().enumerate() {
                         let w = wx * wy * wz;
-                        let raw = [base[0] + dx as i64, base[1] + dy as i64, base[2] + dz as i64];
-                        let Some(cell) = resolve(raw, size, &faces) else { continue };
+                        let raw = [
+                            base[0] + dx as i64,
+                            base[1] + dy as i64,
+                            base[2] + dz as i64,
+                        ];
+                        let Some(cell) = resolve(raw, size, &faces) else {
+                            continue;
+                        };
                         if w == 0.0 || fluid.is_solid(cell) {
                             continue;
                         }
@@ -223,8 +257,14 @@ impl ImmersedBoundary {
                         if slot == next {
                             let (rho, j) = fluid.lattice_moments(cell);
                             let f = fluid.force_lattice(cell);
-                            let velocity = core::array::from_fn(|a| (j[a] + 0.5 * (body[a] + f[a])) / rho);
-                            self.nodes.push(Node { cell, rho, velocity, force: [0.0; 3] });
+                            let velocity =
+                                core::array::from_fn(|a| (j[a] + 0.5 * (body[a] + f[a])) / rho);
+                            self.nodes.push(Node {
+                                cell,
+                                rho,
+                                velocity,
+                                force: [0.0; 3],
+                            });
                         }
                         self.stencil.push((slot, w));
                     }
@@ -241,9 +281,16 @@ impl ImmersedBoundary {
         // 2-3. (multi-)direct forcing, Jacobi sweeps
         let n = markers.len();
         self.marker_force.resize(n, [0.0; 3]);
-        let dv: Vec<f64> = markers.areas.iter().map(|a| a / (units.dx * units.dx)).collect();
-        let target: Vec<[f64; 3]> =
-            markers.velocities.iter().map(|u| u.map(|c| units.velocity_to_lattice(c))).collect();
+        let dv: Vec<f64> = markers
+            .areas
+            .iter()
+            .map(|a| a / (units.dx * units.dx))
+            .collect();
+        let target: Vec<[f64; 3]> = markers
+            .velocities
+            .iter()
+            .map(|u| u.map(|c| units.velocity_to_lattice(c)))
+            .collect();
         let mut delta = vec![[0.0; 3]; n];
         for _ in 0..self.iterations {
             let mut cursor = 0;
@@ -288,7 +335,8 @@ impl ImmersedBoundary {
         let (mut force, mut torque) = ([0.0; 3], [0.0; 3]);
         for k in 0..n {
             let f = self.marker_force[k].map(|c| -c * dv[k]);
-            let r: [f64; 3] = core::array::from_fn(|a| markers.positions[k][a] / units.dx - centre_l[a]);
+            let r: [f64; 3] =
+                core::array::from_fn(|a| markers.positions[k][a] / units.dx - centre_l[a]);
             for a in 0..3 {
                 force[a] += f[a];
             }
@@ -296,7 +344,10 @@ impl ImmersedBoundary {
             torque[1] += r[2] * f[0] - r[0] * f[2];
             torque[2] += r[0] * f[1] - r[1] * f[0];
         }
-        Ok(Load { force: force.map(|c| units.force_to_si(c)), torque: torque.map(|c| units.torque_to_si(c)) })
+        Ok(Load {
+            force: force.map(|c| units.force_to_si(c)),
+            torque: torque.map(|c| units.torque_to_si(c)),
+        })
     }
 }
 
@@ -325,7 +376,9 @@ mod tests {
         for i in 0..50 {
             let r = i as f64 / 50.0;
             let s: f64 = (-3..=3).map(|j| peskin4(r - f64::from(j))).sum();
-            let m: f64 = (-3..=3).map(|j| (r - f64::from(j)) * peskin4(r - f64::from(j))).sum();
+            let m: f64 = (-3..=3)
+                .map(|j| (r - f64::from(j)) * peskin4(r - f64::from(j)))
+                .sum();
             assert!((s - 1.0).abs() < 1e-12, "sum {s} at r = {r}");
             assert!(m.abs() < 1e-12, "first moment {m} at r = {r}");
         }

@@ -31,7 +31,13 @@ pub fn write_vti(out: &mut impl Write, fields: &Fields) -> io::Result<()> {
         ny - 1,
         nz - 1
     )?;
-    writeln!(out, "<Piece Extent=\"0 {} 0 {} 0 {}\">", nx - 1, ny - 1, nz - 1)?;
+    writeln!(
+        out,
+        "<Piece Extent=\"0 {} 0 {} 0 {}\">",
+        nx - 1,
+        ny - 1,
+        nz - 1
+    )?;
     writeln!(out, "<PointData Scalars=\"density\" Vectors=\"velocity\">")?;
     let mut offset = 0usize;
     for (name, comps) in arrays {
@@ -49,7 +55,11 @@ pub fn write_vti(out: &mut impl Write, fields: &Fields) -> io::Result<()> {
     writeln!(out, "\n</AppendedData>\n</VTKFile>")
 }
 
-fn write_block(out: &mut impl Write, values: impl Iterator<Item = f64>, count: usize) -> io::Result<()> {
+fn write_block(
+    out: &mut impl Write,
+    values: impl Iterator<Item = f64>,
+    count: usize,
+) -> io::Result<()> {
     out.write_all(&((8 * count) as u64).to_le_bytes())?;
     let mut buf = Vec::with_capacity(8 * count.min(1 << 16));
     for v in values {
@@ -65,32 +75,57 @@ fn write_block(out: &mut impl Write, values: impl Iterator<Item = f64>, count: u
 
 /// Writes marker positions [m] with their velocity [m/s], area [m²] and, if given, force
 /// density [N/m³] as a `.vtp` point cloud (ASCII).
-pub fn write_vtp(out: &mut impl Write, markers: &Markers, forces: Option<&[[f64; 3]]>) -> io::Result<()> {
+pub fn write_vtp(
+    out: &mut impl Write,
+    markers: &Markers,
+    forces: Option<&[[f64; 3]]>,
+) -> io::Result<()> {
     let n = markers.len();
     writeln!(out, "<?xml version=\"1.0\"?>")?;
-    writeln!(out, "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\">")?;
-    writeln!(out, "<PolyData>\n<Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{n}\">")?;
-    writeln!(out, "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">")?;
+    writeln!(
+        out,
+        "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\">"
+    )?;
+    writeln!(
+        out,
+        "<PolyData>\n<Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{n}\">"
+    )?;
+    writeln!(
+        out,
+        "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">"
+    )?;
     for p in &markers.positions {
         writeln!(out, "{} {} {}", p[0], p[1], p[2])?;
     }
     writeln!(out, "</DataArray>\n</Points>")?;
-    writeln!(out, "<Verts>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">")?;
+    writeln!(
+        out,
+        "<Verts>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">"
+    )?;
     for k in 0..n {
         writeln!(out, "{k}")?;
     }
-    writeln!(out, "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">")?;
+    writeln!(
+        out,
+        "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">"
+    )?;
     for k in 1..=n {
         writeln!(out, "{k}")?;
     }
     writeln!(out, "</DataArray>\n</Verts>")?;
     writeln!(out, "<PointData Vectors=\"velocity\">")?;
-    writeln!(out, "<DataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">")?;
+    writeln!(
+        out,
+        "<DataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">"
+    )?;
     for u in &markers.velocities {
         writeln!(out, "{} {} {}", u[0], u[1], u[2])?;
     }
     writeln!(out, "</DataArray>")?;
-    writeln!(out, "<DataArray type=\"Float64\" Name=\"area\" format=\"ascii\">")?;
+    writeln!(
+        out,
+        "<DataArray type=\"Float64\" Name=\"area\" format=\"ascii\">"
+    )?;
     for a in &markers.areas {
         writeln!(out, "{a}")?;
     }
@@ -123,7 +158,10 @@ mod tests {
         let start = buf.windows(2).position(|w| w == b"\n_").unwrap() + 2;
         let tail = b"\n</AppendedData>\n</VTKFile>\n";
         // three blocks: 8-byte header + data
-        assert_eq!(buf.len() - start - tail.len(), (8 + 8 * n) + 2 * (8 + 24 * n));
+        assert_eq!(
+            buf.len() - start - tail.len(),
+            (8 + 8 * n) + 2 * (8 + 24 * n)
+        );
         let text = String::from_utf8_lossy(&buf[..start]);
         assert!(text.contains(&format!("offset=\"{}\"", 8 + 8 * n)));
         // NaN written as 0

@@ -39,8 +39,8 @@ pub const W_EDGE: f64 = 1.0 / 36.0;
 
 /// Lattice weights `w_i`.
 pub const W: [f64; Q] = [
-    W_REST, W_FACE, W_FACE, W_FACE, W_FACE, W_FACE, W_FACE, W_EDGE, W_EDGE, W_EDGE, W_EDGE,
-    W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE,
+    W_REST, W_FACE, W_FACE, W_FACE, W_FACE, W_FACE, W_FACE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE,
+    W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE,
 ];
 
 /// Squared lattice speed of sound, `c_s² = 1/3` in lattice units.
@@ -77,7 +77,9 @@ mod tests {
         }
         // fourth moment: sum w c_x^4 = 3 cs^4 = 1/3, sum w c_x^2 c_y^2 = cs^4 = 1/9
         let xxxx: f64 = (0..Q).map(|q| W[q] * f64::from(C[q][0].pow(4))).sum();
-        let xxyy: f64 = (0..Q).map(|q| W[q] * f64::from(C[q][0].pow(2) * C[q][1].pow(2))).sum();
+        let xxyy: f64 = (0..Q)
+            .map(|q| W[q] * f64::from(C[q][0].pow(2) * C[q][1].pow(2)))
+            .sum();
         assert!((xxxx - 1.0 / 3.0).abs() < 1e-15);
         assert!((xxyy - 1.0 / 9.0).abs() < 1e-15);
     }

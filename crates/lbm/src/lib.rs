@@ -6,11 +6,13 @@
 //! - [`collision`]: BGK (Eq. 10-13, Guo forcing in its correct form), TRT and Smagorinsky LES.
 //! - [`fluid`]: the lattice, boundary conditions and the fused stream-collide step.
 //! - [`ibm`]: the direct-forcing immersed boundary with Peskin's 4-point kernel (Eq. 18-22).
+//! - [`cases`]: the validation cases (Poiseuille, cylinder, sphere) shared by CLI and tests.
 //! - [`io`]: VTK writers (`.vti`, `.vtp`) working from read-only accessors.
 //!
 //! SI units at every public interface; lattice units inside. No FFI, no printing.
 #![forbid(unsafe_code)]
 
+pub mod cases;
 pub mod collision;
 mod error;
 pub mod fluid;

@@ -60,7 +60,12 @@ impl Units {
             )));
         }
         let dt = p.max_lattice_velocity * p.dx / p.max_velocity;
-        Ok(Self { dx: p.dx, dt, density: p.density, viscosity: p.viscosity })
+        Ok(Self {
+            dx: p.dx,
+            dt,
+            density: p.density,
+            viscosity: p.viscosity,
+        })
     }
 
     /// Lattice viscosity `ν Δt / Δx²`.

@@ -1,6 +1,224 @@
-//! `aquafmu bench lbm` (being written).
+//! `aquafmu bench lbm`: MLUPS of the D3Q19 kernel against the memory-bandwidth roofline.
+//!
+//! In one run, on the same machine:
+//! 1. a STREAM-style triad `a = b + s·c` over three 512 MiB `f64` arrays, 1 and 2 threads,
+//!    counted the STREAM way (24 bytes per element, write-allocate not counted);
+//! 2. the roofline `triad_bytes_per_s / (38 × sizeof(real))` (19 populations read and
+//!    written per cell update, write-allocate not counted), for the same thread count;
+//! 3. the solver's fused stream-collide step on a periodic box of 64³, 128³ and 192³ cells,
+//!    `f32` and `f64`, 1 and 2 threads, BGK and BGK + Smagorinsky LES;
+//! 4. the bare copy: the same pull access pattern with no arithmetic
+//!    ([`lbm::Fluid::free_streaming_step`]).
+//!
+//! Every figure is the median of 5 timed blocks of about 0.4 s after a warm-up (the machine
+//! is shared; medians resist the neighbours).
+
+use std::time::Instant;
+
+use lbm::{Boundary, Collision, Fluid, FluidConfig, PhysicalParams, Real, Units};
+use rayon::prelude::*;
+use serde::Serialize;
+
+const SIZES: [usize; 3] = [64, 128, 192];
+const THREADS: [usize; 2] = [1, 2];
+const BLOCKS: usize = 5;
+const BLOCK_SECONDS: f64 = 0.4;
+
+#[derive(Serialize)]
+struct Case {
+    cells: usize,
+    precision: &'static str,
+    threads: usize,
+    operator: &'static str,
+    mlups: f64,
+    roofline_mlups: f64,
+    bare_copy_mlups: f64,
+    fraction_of_roofline: f64,
+    fraction_of_copy: f64,
+}
+
+#[derive(Serialize)]
+struct Report {
+    stream_triad_gbs: f64,
+    stream_triad_gbs_by_threads: Vec<(usize, f64)>,
+    cases: Vec<Case>,
+}
 
 /// Runs the benchmark.
-pub fn run(_json: bool) -> anyhow::Result<()> {
-    anyhow::bail!("bench lbm is not built yet")
+pub fn run(json: bool) -> anyhow::Result<()> {
+    let mut triad = Vec::new();
+    for threads in THREADS {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()?;
+        triad.push((threads, pool.install(triad_bytes_per_second)));
+    }
+    let triad_of = |t: usize| {
+        triad
+            .iter()
+            .find(|(n, _)| *n == t)
+            .map_or(f64::NAN, |(_, b)| *b)
+    };
+    let mut cases = Vec::new();
+    for cells in SIZES {
+        measure::<f32>(cells, &triad_of, &mut cases)?;
+        measure::<f64>(cells, &triad_of, &mut cases)?;
+    }
+    let report = Report {
+        stream_triad_gbs: triad_of(2) / 1e9,
+        stream_triad_gbs_by_threads: triad.iter().map(|(t, b)| (*t, b / 1e9)).collect(),
+        cases,
+    };
+    if json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        for (t, b) in &report.stream_triad_gbs_by_threads {
+            println!("STREAM triad, {t} thread(s): {b:.2} GB/s (median)");
+        }
+        println!(
+            "{:>5} {:>4} {:>3} {:>8} {:>9} {:>9} {:>9} {:>7} {:>7}",
+            "cells", "prec", "thr", "operator", "MLUPS", "roofline", "bare copy", "%roof", "%copy"
+        );
+        for c in &report.cases {
+            println!(
+                "{:>5} {:>4} {:>3} {:>8} {:>9.1} {:>9.1} {:>9.1} {:>6.1}% {:>6.1}%",
+                format!("{}³", c.cells),
+                c.precision,
+                c.threads,
+                c.operator,
+                c.mlups,
+                c.roofline_mlups,
+                c.bare_copy_mlups,
+                100.0 * c.fraction_of_roofline,
+                100.0 * c.fraction_of_copy
+            );
+        }
+    }
+    Ok(())
+}
+
+/// STREAM triad bandwidth in bytes/s with the current rayon pool (median of 10 repetitions).
+fn triad_bytes_per_second() -> f64 {
+    const N: usize = 1 << 26; // 512 MiB per array, far beyond any cache
+    let threads = rayon::current_num_threads();
+    let chunk = N.div_ceil(threads);
+    let mut a = vec![0.0f64; N];
+    let mut b = vec![0.0f64; N];
+    let mut c = vec![0.0f64; N];
+    // first touch by the thread that will use the pages
+    a.par_chunks_mut(chunk)
+        .zip(b.par_chunks_mut(chunk))
+        .zip(c.par_chunks_mut(chunk))
+        .for_each(|((a, b), c)| {
+            a.fill(0.0);
+            b.fill(1.0);
+            c.fill(2.0);
+        });
+    let scalar = 3.0;
+    let mut rates = Vec::new();
+    for _ in 0..10 {
+        let t = Instant::now();
+        a.par_chunks_mut(chunk)
+            .zip(b.par_chunks(chunk))
+            .zip(c.par_chunks(chunk))
+            .for_each(|((a, b), c)| {
+                for ((a, b), c) in a.iter_mut().zip(b).zip(c) {
+                    *a = b + scalar * c;
+                }
+            });
+        rates.push((3 * 8 * N) as f64 / t.elapsed().as_secs_f64());
+    }
+    std::hint::black_box(&a);
+    median(&mut rates)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// A periodic box with a shear wave, τ = 1/1.8 (the peer benchmark's ω = 1.8).
+fn periodic_box<R: Real>(cells: usize, collision: Collision) -> anyhow::Result<Fluid<R>> {
+    let (u_lat, tau) = (0.05, 1.0 / 1.8);
+    let units = Units::new(PhysicalParams {
+        viscosity: (tau - 0.5) / 3.0 / u_lat,
+        density: 1000.0,
+        dx: 1.0,
+        max_velocity: 1.0,
+        max_lattice_velocity: u_lat,
+    })?;
+    let mut fluid = Fluid::<R>::new(FluidConfig {
+        size: [cells; 3],
+        units,
+        collision,
+        faces: [Boundary::Periodic; 6],
+        body_force: [0.0; 3],
+        mach_limit: 0.5,
+    })?;
+    let k = 2.0 * std::f64::consts::PI / cells as f64;
+    fluid.initialise(|[_, y, _]| [(k * (y as f64 + 0.5)).sin(), 0.0, 0.0]);
+    Ok(fluid)
+}
+
+/// Median MLUPS of `step` over [`BLOCKS`] blocks of about [`BLOCK_SECONDS`].
+fn time_steps(cells: usize, mut step: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<f64> {
+    step()?;
+    let t = Instant::now();
+    step()?;
+    let one = t.elapsed().as_secs_f64();
+    let steps = ((BLOCK_SECONDS / one).ceil() as usize).max(2);
+    let mut rates = Vec::new();
+    for _ in 0..BLOCKS {
+        let t = Instant::now();
+        for _ in 0..steps {
+            step()?;
+        }
+        rates.push((cells.pow(3) * steps) as f64 / t.elapsed().as_secs_f64() / 1e6);
+    }
+    Ok(median(&mut rates))
+}
+
+fn measure<R: Real>(
+    cells: usize,
+    triad: &dyn Fn(usize) -> f64,
+    out: &mut Vec<Case>,
+) -> anyhow::Result<()> {
+    let mut copy = Vec::new();
+    {
+        let mut fluid = periodic_box::<R>(cells, Collision::BGK)?;
+        for threads in THREADS {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()?;
+            let rate = pool.install(|| {
+                time_steps(cells, || {
+                    fluid.free_streaming_step();
+                    Ok(())
+                })
+            })?;
+            copy.push(rate);
+        }
+    }
+    for (name, collision) in [("bgk", Collision::BGK), ("les", Collision::bgk_les(0.16))] {
+        let mut fluid = periodic_box::<R>(cells, collision)?;
+        for (t, threads) in THREADS.iter().enumerate() {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(*threads)
+                .build()?;
+            let mlups = pool.install(|| time_steps(cells, || Ok(fluid.step()?)))?;
+            let roofline = triad(*threads) / (38.0 * core::mem::size_of::<R>() as f64) / 1e6;
+            out.push(Case {
+                cells,
+                precision: R::NAME,
+                threads: *threads,
+                operator: name,
+                mlups,
+                roofline_mlups: roofline,
+                bare_copy_mlups: copy[t],
+                fraction_of_roofline: mlups / roofline,
+                fraction_of_copy: mlups / copy[t],
+            });
+        }
+    }
+    Ok(())
 }
