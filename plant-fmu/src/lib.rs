@@ -35,3 +35,5 @@ impl FmuDefinition for PlantFmu {
         Ok(Box::new(model::PlantModel::instantiate(context)?))
     }
 }
+
+fmi2_export::export_fmu!(PlantFmu);

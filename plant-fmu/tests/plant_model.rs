@@ -307,3 +307,19 @@ fn a_missing_or_corrupt_damping_table_is_refused() {
     assert!(err.to_string().contains("does not parse"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn model_description_generates_and_reads_back() {
+    let xml = fmi2::model_description_xml::<aquafmu_plant::PlantFmu>().unwrap();
+    let md = fmi2::ModelDescription::from_xml(&xml).unwrap();
+    md.check().unwrap();
+    assert_eq!(md.co_simulation_identifier().unwrap(), "aquafmu_plant");
+    let yaw = md.variable("yaw_inertia").unwrap();
+    assert_eq!(yaw.causality, Causality::CalculatedParameter);
+    assert_eq!(md.variable("seed").unwrap().base_type(), BaseType::Integer);
+    assert_eq!(
+        md.variable("f_hydro_x").unwrap().value_reference,
+        vr::F_HYDRO_X
+    );
+    assert!(xml.contains("canSerializeFMUstate=\"true\""));
+}

@@ -1,0 +1,210 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="aquafmu_plant" guid="{9cfc1815-41b4-f637-cb94-6c4b22f47db0}" description="Spherical underwater robot ASR-V in the horizontal plane (3 DOF): identified surrogate damping with a uniform current, four propellers in an X arrangement, seeded measurement noise." author="aquafmu" version="0.1.0" generationTool="aquafmu-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="aquafmu_plant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logStatusError" description="Rejected calls and failures (fmi2Error, fmi2Discard)"/>
+    <Category name="logStatusWarning" description="Warnings (fmi2Warning)"/>
+    <Category name="logFmiCalls" description="Every FMI call with its arguments"/>
+    <Category name="logPlant" description="Plant model events (initialisation summary)"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="50" stepSize="0.1"/>
+  <ModelVariables>
+    <ScalarVariable name="tau_x" valueReference="0" description="Commanded surge force, body frame" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau_y" valueReference="1" description="Commanded sway force, body frame" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau_n" valueReference="2" description="Commanded yaw moment" causality="input" variability="continuous">
+      <Real unit="N.m" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="current_x" valueReference="3" description="Uniform water current along X, inertial frame" causality="input" variability="continuous">
+      <Real unit="m/s" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="current_y" valueReference="4" description="Uniform water current along Y, inertial frame" causality="input" variability="continuous">
+      <Real unit="m/s" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="x" valueReference="10" description="True position X, inertial frame" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="y" valueReference="11" description="True position Y, inertial frame" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="psi" valueReference="12" description="True heading (not wrapped)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="u" valueReference="13" description="True surge velocity, body frame" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="v" valueReference="14" description="True sway velocity, body frame" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="r" valueReference="15" description="True yaw rate" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="x_meas" valueReference="20" description="Measured position X (x + noise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="y_meas" valueReference="21" description="Measured position Y (y + noise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="psi_meas" valueReference="22" description="Measured heading (psi + noise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="u_meas" valueReference="23" description="Measured surge velocity (u + noise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_meas" valueReference="24" description="Measured sway velocity (v + noise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="r_meas" valueReference="25" description="Measured yaw rate (r + noise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_hydro_x" valueReference="30" description="Hydrodynamic force on the body, surge (body frame)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_hydro_y" valueReference="31" description="Hydrodynamic force on the body, sway (body frame)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="m_hydro_n" valueReference="32" description="Hydrodynamic yaw moment on the body" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau_applied_x" valueReference="33" description="Surge force the propellers deliver after allocation and saturation" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau_applied_y" valueReference="34" description="Sway force the propellers deliver after allocation and saturation" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau_applied_n" valueReference="35" description="Yaw moment the propellers deliver after allocation and saturation" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="thrust_1" valueReference="36" description="Thrust of propeller 1 (front-left, axis at 135 deg)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="thrust_2" valueReference="37" description="Thrust of propeller 2 (rear-left, axis at 225 deg)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="thrust_3" valueReference="38" description="Thrust of propeller 3 (rear-right, axis at 315 deg)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="thrust_4" valueReference="39" description="Thrust of propeller 4 (front-right, axis at 45 deg)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="fidelity" valueReference="0" description="0 = surrogate (identified model); 1 = IB-LBM (not available yet: refused at initialisation)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="mass" valueReference="100" description="Robot mass (&gt; 0)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="6.7"/>
+    </ScalarVariable>
+    <ScalarVariable name="yaw_inertia" valueReference="110" description="Yaw moment of inertia, 0.4 * mass * 0.15^2 (solid-sphere value)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="kg.m2"/>
+    </ScalarVariable>
+    <ScalarVariable name="x0" valueReference="101" description="Initial position X" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="y0" valueReference="102" description="Initial position Y" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="psi0" valueReference="103" description="Initial heading" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="thrust_max" valueReference="104" description="Per-propeller thrust limit (propellers are reversible)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N" min="0" start="1.8"/>
+    </ScalarVariable>
+    <ScalarVariable name="noise_pos_std" valueReference="105" description="Standard deviation of the noise on x_meas, y_meas" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="noise_psi_std" valueReference="106" description="Standard deviation of the noise on psi_meas" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" min="0" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="noise_vel_std" valueReference="107" description="Standard deviation of the noise on u_meas, v_meas" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" min="0" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="noise_rate_std" valueReference="108" description="Standard deviation of the noise on r_meas" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" min="0" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="seed" valueReference="1" description="Seed of the measurement noise" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="lbm_dx" valueReference="109" description="Lattice spacing of the IB-LBM fidelity (&gt; 0; unused by the surrogate)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.05"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="6"/>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="6"/>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="30"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

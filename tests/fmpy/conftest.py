@@ -1,0 +1,109 @@
+"""Shared fixtures for the fmpy tests: locate, unpack and open the built FMUs.
+
+The FMUs are built by ``cargo xtask fmu`` into ``target/fmu/``; set ``AQUAFMU_FMU_DIR`` to test
+FMUs from another directory.
+"""
+
+import json
+import os
+import pathlib
+import shutil
+import tempfile
+
+import pytest
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy.logging import addLoggerProxy
+from ctypes import byref
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+FMU_DIR = pathlib.Path(os.environ.get("AQUAFMU_FMU_DIR", REPO / "target" / "fmu"))
+
+
+def fmu_path(model_identifier: str) -> pathlib.Path:
+    """The path of a built FMU; fails the test with a hint when it is missing."""
+    path = FMU_DIR / f"{model_identifier}.fmu"
+    if not path.is_file():
+        pytest.fail(f"{path} not found: build it with `cargo xtask fmu`")
+    return path
+
+
+class Unpacked:
+    """An FMU unpacked once: its archive, directory and model description."""
+
+    def __init__(self, path: pathlib.Path):
+        self.path = path
+        self.dir = pathlib.Path(extract(str(path), tempfile.mkdtemp(prefix="aquafmu_")))
+        self.md = read_model_description(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+
+    def resource(self, name: str) -> pathlib.Path:
+        return self.dir / "resources" / name
+
+    def damping_table(self) -> dict:
+        return json.loads(self.resource("damping_table.json").read_text())
+
+
+class FMU2LoggedSlave(FMU2Slave):
+    """An FMU2Slave whose log messages (formatted by fmpy's native proxy) land in ``messages``
+    as ``(status, category, message)`` tuples.
+
+    The class name must start with ``FMU2``: fmpy picks the FMI version of the functions it
+    binds from the class name."""
+
+    def __init__(self, unpacked: Unpacked, instance_name: str):
+        super().__init__(
+            guid=unpacked.md.guid,
+            unzipDirectory=str(unpacked.dir),
+            modelIdentifier=unpacked.md.coSimulation.modelIdentifier,
+            instanceName=instance_name,
+        )
+        self.messages = []
+
+        def log(_env, _name, status, category, message):
+            self.messages.append((status, category.decode(), message.decode()))
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(log)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(callbacks))
+        # Keep the Python callables alive as long as the instance.
+        self._log = log
+        self._callbacks = callbacks
+
+    def open(self, logging_on=True):
+        self.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+        return self
+
+    def close(self):
+        self.freeInstance()
+
+
+@pytest.fixture(scope="session")
+def plant():
+    """The plant FMU, unpacked once per session."""
+    unpacked = Unpacked(fmu_path("aquafmu_plant"))
+    yield unpacked
+    shutil.rmtree(unpacked.dir, ignore_errors=True)
+
+
+@pytest.fixture
+def open_plant(plant):
+    """Factory for plant instances that are freed after the test."""
+    opened = []
+
+    def make(name="plant", logging_on=True):
+        slave = FMU2LoggedSlave(plant, name).open(logging_on)
+        opened.append(slave)
+        return slave
+
+    yield make
+    for slave in opened:
+        slave.close()
