@@ -33,6 +33,15 @@ impl Recording {
         self.rows.push(row);
     }
 
+    /// Appends a derived column (one value per row).
+    pub fn add_column(&mut self, name: &str, values: Vec<f64>) {
+        assert_eq!(values.len(), self.rows.len(), "one value per row");
+        self.columns.push(name.to_owned());
+        for (row, value) in self.rows.iter_mut().zip(values) {
+            row.push(value);
+        }
+    }
+
     /// Column names: `time`, then `component.variable` for each recorded variable.
     pub fn columns(&self) -> &[String] {
         &self.columns

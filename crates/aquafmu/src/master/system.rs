@@ -198,12 +198,6 @@ impl Sample {
 }
 
 impl System {
-    /// Reads `path` and loads and checks everything it names.
-    pub fn from_toml(path: &Path) -> Result<Self, Error> {
-        let spec = SystemSpec::from_file(path)?;
-        System::new(&spec, path, &mut FmuCache::default())
-    }
-
     /// Checks `spec` against its FMUs (loaded through `cache`). `source` names the system in
     /// error messages.
     pub fn new(spec: &SystemSpec, source: &Path, cache: &mut FmuCache) -> Result<Self, Error> {
@@ -404,52 +398,6 @@ impl System {
         name: &str,
         value: Value,
     ) -> Result<(), Error> {
-        self.set(component, name, value, Causality::Parameter)
-    }
-
-    /// Changes the constant value of an unconnected input.
-    pub fn set_input(&mut self, component: &str, name: &str, value: Value) -> Result<(), Error> {
-        let (index, new) = self.checked(component, name, &value, Causality::Input)?;
-        let kind = self.components[index]
-            .fmu
-            .description()
-            .variable(name)
-            .map(|v| v.base_type());
-        if self.connections.iter().any(|connection| {
-            connection.to.component == index
-                && Some(connection.to.kind) == kind
-                && connection.to.reference == new.reference
-        }) {
-            return Err(Error::Variable {
-                system: self.source.clone(),
-                message: format!(
-                    "{component}.{name} is connected and cannot have a constant value"
-                ),
-            });
-        }
-        replace(&mut self.components[index].inputs, new);
-        Ok(())
-    }
-
-    fn set(
-        &mut self,
-        component: &str,
-        name: &str,
-        value: Value,
-        causality: Causality,
-    ) -> Result<(), Error> {
-        let (index, new) = self.checked(component, name, &value, causality)?;
-        replace(&mut self.components[index].parameters, new);
-        Ok(())
-    }
-
-    fn checked(
-        &self,
-        component: &str,
-        name: &str,
-        value: &Value,
-        causality: Causality,
-    ) -> Result<(usize, Setting), Error> {
         let wrong = |message: String| Error::Variable {
             system: self.source.clone(),
             message,
@@ -459,20 +407,10 @@ impl System {
             .iter()
             .position(|candidate| candidate.name == component)
             .ok_or_else(|| wrong(format!("there is no component \"{component}\"")))?;
-        let setting = setting(
-            component,
-            &self.components[index].fmu,
-            name,
-            value,
-            causality,
-        )
-        .map_err(wrong)?;
-        Ok((index, setting))
-    }
-
-    /// The communication step (s).
-    pub fn step(&self) -> f64 {
-        self.step
+        let fmu = &self.components[index].fmu;
+        let new = setting(component, fmu, name, &value, Causality::Parameter).map_err(wrong)?;
+        replace(&mut self.components[index].parameters, new);
+        Ok(())
     }
 
     /// Instantiates every component, initializes, steps from start to stop time and returns

@@ -1,0 +1,245 @@
+//! The figures of one scenario, in the manner of the paper's Figs. 13-18 (seed 0 of each
+//! controller): the trajectories against the reference, the X and Y errors against time, and
+//! the ESO's disturbance estimate against the true disturbance.
+
+use std::path::Path;
+
+use anyhow::Context;
+use plotters::prelude::*;
+
+use super::Scenario;
+use crate::master::Recording;
+
+const SIZE: (u32, u32) = (1200, 900);
+const COLOURS: [RGBColor; 4] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+];
+
+/// Writes `trajectories.png`, `errors.png` and `disturbance.png` into `directory`.
+/// `runs` holds (controller label, recording) in the paper's controller order.
+pub fn figures(
+    directory: &Path,
+    scenario: &Scenario,
+    runs: &[(&str, &Recording)],
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(directory)
+        .with_context(|| format!("cannot create {}", directory.display()))?;
+    trajectories(&directory.join("trajectories.png"), scenario, runs)?;
+    errors(&directory.join("errors.png"), scenario, runs)?;
+    disturbance(&directory.join("disturbance.png"), scenario, runs)?;
+    Ok(())
+}
+
+fn column(recording: &Recording, name: &str) -> anyhow::Result<Vec<f64>> {
+    recording
+        .column(name)
+        .with_context(|| format!("no column {name} in the recording"))
+}
+
+/// The smallest and largest of all values, widened by 5 % (and never empty).
+fn range<'a>(series: impl IntoIterator<Item = &'a [f64]>) -> std::ops::Range<f64> {
+    let (low, high) = series
+        .into_iter()
+        .flatten()
+        .filter(|value| value.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), &v| {
+            (low.min(v), high.max(v))
+        });
+    if !(low <= high) {
+        return -1.0..1.0;
+    }
+    let margin = ((high - low) * 0.05).max(1e-3);
+    (low - margin)..(high + margin)
+}
+
+fn trajectories(
+    path: &Path,
+    scenario: &Scenario,
+    runs: &[(&str, &Recording)],
+) -> anyhow::Result<()> {
+    let mut xs = Vec::new();
+    let mut ys = Vec::new();
+    for (_, recording) in runs {
+        xs.push(column(recording, "plant.x")?);
+        ys.push(column(recording, "plant.y")?);
+    }
+    let (reference_x, reference_y) = match runs.first() {
+        Some((_, recording)) => (
+            column(recording, "reference.x")?,
+            column(recording, "reference.y")?,
+        ),
+        None => return Ok(()),
+    };
+    let x_range = range(xs.iter().map(Vec::as_slice).chain([reference_x.as_slice()]));
+    let y_range = range(ys.iter().map(Vec::as_slice).chain([reference_y.as_slice()]));
+
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "{}: trajectories (seed 0), {}",
+                scenario.name, scenario.title
+            ),
+            ("sans-serif", 24),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x_range, y_range)?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .draw()?;
+    chart
+        .draw_series(LineSeries::new(
+            reference_x.iter().copied().zip(reference_y.iter().copied()),
+            BLACK.stroke_width(2),
+        ))?
+        .label("reference")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    for (index, ((label, _), (x, y))) in runs.iter().zip(xs.iter().zip(&ys)).enumerate() {
+        let colour = COLOURS[index % COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(
+                x.iter().copied().zip(y.iter().copied()),
+                colour.stroke_width(1),
+            ))?
+            .label(*label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// Two stacked panels sharing the time axis; `panels` gives, per panel, the axis name and its
+/// series as (label, colour, values).
+fn panels(
+    path: &Path,
+    title: &str,
+    time: &[f64],
+    units: &str,
+    panels: [(&str, Vec<(String, RGBColor, Vec<f64>)>); 2],
+) -> anyhow::Result<()> {
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(title, ("sans-serif", 24))?;
+    let areas = root.split_evenly((2, 1));
+    let t_range = range([time]);
+    for (area, (axis, series)) in areas.iter().zip(panels) {
+        let value_range = range(series.iter().map(|(_, _, values)| values.as_slice()));
+        let mut chart = ChartBuilder::on(area)
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(t_range.clone(), value_range)?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc(format!("{axis} ({units})"))
+            .draw()?;
+        for (label, colour, values) in series {
+            chart
+                .draw_series(LineSeries::new(
+                    time.iter().copied().zip(values),
+                    colour.stroke_width(1),
+                ))?
+                .label(label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+fn errors(path: &Path, scenario: &Scenario, runs: &[(&str, &Recording)]) -> anyhow::Result<()> {
+    let Some((_, first)) = runs.first() else {
+        return Ok(());
+    };
+    let time = column(first, "time")?;
+    let mut x = Vec::new();
+    let mut y = Vec::new();
+    for (index, (label, recording)) in runs.iter().enumerate() {
+        let colour = COLOURS[index % COLOURS.len()];
+        x.push((label.to_string(), colour, column(recording, "error.x")?));
+        y.push((label.to_string(), colour, column(recording, "error.y")?));
+    }
+    panels(
+        path,
+        &format!(
+            "{}: tracking error (seed 0), {}",
+            scenario.name, scenario.title
+        ),
+        &time,
+        "m",
+        [("error x", x), ("error y", y)],
+    )
+}
+
+fn disturbance(
+    path: &Path,
+    scenario: &Scenario,
+    runs: &[(&str, &Recording)],
+) -> anyhow::Result<()> {
+    let Some((_, first)) = runs.first() else {
+        return Ok(());
+    };
+    let time = column(first, "time")?;
+    let mut x = Vec::new();
+    let mut y = Vec::new();
+    // The observer-based controllers (MPC+ESO and MPC+ESO+adaptation), each against the true
+    // disturbance of its own run (it depends on the velocity the run had).
+    let truth = [BLACK, RGBColor(140, 140, 140)];
+    let eso_runs = runs.iter().enumerate().filter(|(index, _)| index % 2 == 1);
+    for ((index, (label, recording)), true_colour) in eso_runs.zip(truth) {
+        let colour = COLOURS[index % COLOURS.len()];
+        x.push((
+            format!("true, {label}"),
+            true_colour,
+            column(recording, "true_dist.x")?,
+        ));
+        y.push((
+            format!("true, {label}"),
+            true_colour,
+            column(recording, "true_dist.y")?,
+        ));
+        x.push((
+            format!("ESO, {label}"),
+            colour,
+            column(recording, "controller.dist_x")?,
+        ));
+        y.push((
+            format!("ESO, {label}"),
+            colour,
+            column(recording, "controller.dist_y")?,
+        ));
+    }
+    panels(
+        path,
+        &format!(
+            "{}: disturbance force, ESO estimate vs true, body frame, {}",
+            scenario.name, scenario.title
+        ),
+        &time,
+        "N",
+        [("disturbance x", x), ("disturbance y", y)],
+    )
+}
