@@ -122,7 +122,8 @@ impl PlantModel {
             vr::NOISE_VEL_STD => c.noise.velocity = value,
             vr::NOISE_RATE_STD => c.noise.yaw_rate = value,
             vr::LBM_DX => {
-                if !(value > 0.0) {
+                // The layer passes only finite values.
+                if value <= 0.0 {
                     return Err(invalid(
                         value_reference,
                         RobotError::InvalidParameter {

@@ -134,6 +134,19 @@ mod tests {
     }
 
     #[test]
+    fn the_layout_has_the_documented_columns_and_a_right_inverse() {
+        let layout = ThrusterLayout::default();
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let expected = Matrix3x4::new(
+            -h, -h, h, h, //
+            h, -h, -h, h, //
+            LEVER_ARM, LEVER_ARM, LEVER_ARM, LEVER_ARM,
+        );
+        assert!((layout.matrix() - expected).amax() < 1e-15);
+        assert!((layout.matrix() * layout.b_pinv - Matrix3::identity()).amax() < 1e-14);
+    }
+
+    #[test]
     fn pure_surge_uses_all_four_propellers_equally() {
         let a = ThrusterLayout::default().allocate(&Vector3::new(2.0, 0.0, 0.0), 10.0);
         // Each propeller at ±45° contributes t·cos 45° to surge: |t| = 2 / (4 cos 45°) = 0.7071 N.
