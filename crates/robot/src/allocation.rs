@@ -181,6 +181,22 @@ mod tests {
         assert!((at_limit.scale - 1.0).abs() < 1e-12);
     }
 
+    proptest::proptest! {
+        #[test]
+        fn any_command_is_delivered_in_its_own_direction_within_the_limits(
+            x in -20.0..20.0f64, y in -20.0..20.0f64, n in -3.0..3.0f64, limit in 0.1..5.0f64,
+        ) {
+            let command = Vector3::new(x, y, n);
+            let a = ThrusterLayout::default().allocate(&command, limit);
+            proptest::prop_assert!(a.scale > 0.0 && a.scale <= 1.0);
+            proptest::prop_assert!(a.thrusts.amax() <= limit * (1.0 + 1e-12));
+            proptest::prop_assert!((a.delivered - command * a.scale).norm() <= 1e-12 * (1.0 + command.norm()));
+            if a.scale < 1.0 {
+                proptest::prop_assert!((a.thrusts.amax() - limit).abs() <= 1e-12 * limit);
+            }
+        }
+    }
+
     #[test]
     fn zero_limit_delivers_nothing() {
         let a = ThrusterLayout::default().allocate(&Vector3::new(1.0, 1.0, 1.0), 0.0);

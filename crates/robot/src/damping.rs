@@ -221,6 +221,20 @@ mod tests {
         ));
     }
 
+    proptest::proptest! {
+        #[test]
+        fn any_fit_with_positive_b_gives_a_passive_increasing_continuous_force(
+            a in -1.0..10.0f64, b in 0.1..40.0f64, u in -1.0..1.0f64, du in 1e-9..1e-3f64,
+        ) {
+            let (f, g) = (damping_force(a, b, u), damping_force(a, b, u + du));
+            proptest::prop_assert!(f * u >= 0.0);
+            proptest::prop_assert!(g > f);
+            // Lipschitz: the slope never exceeds that of the law at the larger speed.
+            let slope = a.abs() + 2.0 * b * (u.abs() + du);
+            proptest::prop_assert!(g - f <= slope * du * (1.0 + 1e-9) + 1e-15);
+        }
+    }
+
     #[test]
     fn damping_is_increasing_passive_and_the_law_above_the_bridge() {
         let (a, b) = (PAPER_STATIC.a, PAPER_STATIC.b);
