@@ -1,1 +1,119 @@
-//! (being written)
+//! The controller core: prediction model, MPC with Clarabel, extended state observer,
+//! adaptation, reference trajectories (paper Sec. 2.2 and 4.2; errata in
+//! `shared/paper/NOTES.md`). Pure: no FFI, no I/O, never prints.
+//!
+//! Place in the workspace: `controller-fmu` wraps [`Controller`] as the FMU
+//! `aquafmu_controller`; `aquafmu bench controller` times [`Controller::step`]. The damping
+//! table comes from `robot::damping` (the plant uses the same table as its "true" damping).
+//!
+//! | module | job |
+//! | --- | --- |
+//! | [`params`] | robot constants, tuning and its justification, the four [`Mode`]s |
+//! | [`model`] | Eq. 23 with the table's damping on the velocity relative to the water; Eq. 24 |
+//! | [`mpc`] | Eq. 25-30: the condensed QP over increments, soft speed bound, Clarabel |
+//! | [`eso`] | Eq. 31-36: third-order linear ESO per axis, exact discretisation |
+//! | [`adaptation`] | disturbance → equivalent current → table coefficients → `A_t` |
+//! | [`reference`] | the rectangle, the line, the external reference |
+//! | [`controller`] | one sample of the four modes |
+//!
+//! Frames and units: pose `η = [x, y, ψ]` inertial, velocity `ν = [u, v, r]` and command
+//! `τ = [X, Y, N]` body frame; SI throughout.
+//!
+//! # Defaults (the paper gives none; the same for all four modes)
+//!
+//! `T = 0.1 s`, `Np = 20`, `Nc = 5`, ESO `ω = 3 rad/s`, thrust ±1.8 N per propeller
+//! (deliverable set `|X| + |Y| + |N|/(√2·0.2 m) ≤ 5.09 N`), `|Δτ| ≤ 1 N` per sample, soft speed
+//! bound 0.3 m/s, weights in [`Weights`]; each is justified where it is defined
+//! ([`ControllerConfig`], [`RobotParams`], [`Weights`]).
+//!
+//! # The four modes
+//!
+//! All run the same observer and the same QP; they differ in what the prediction model is told:
+//! - [`Mode::Mpc`]: still water (the table at the robot's own velocity, no current);
+//! - [`Mode::MpcEso`]: still water plus the observed force `F̂` as a known force over the
+//!   horizon (the compensation);
+//! - [`Mode::Ampc`]: the current speed inferred from `F̂` (the adaptation), which moves the
+//!   damping to the relative velocity and its coefficients to the relative cross speed;
+//! - [`Mode::AmpcEso`]: the adapted model plus the force the adapted model still misses.
+#![forbid(unsafe_code)]
+
+pub mod adaptation;
+pub mod controller;
+pub mod eso;
+pub mod model;
+pub mod mpc;
+pub mod params;
+pub mod reference;
+
+pub use controller::{ControlOutput, Controller, ControllerState, Measurement, ReferenceSource};
+pub use mpc::QpStatus;
+pub use params::{ControllerConfig, Mode, RobotParams, Weights};
+pub use reference::Trajectory;
+
+use robot::damping::DampingTableError;
+
+/// Why the controller refused a configuration or a state.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ControlError {
+    /// A parameter is outside its valid range.
+    InvalidParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// The refused value.
+        value: f64,
+        /// What it must satisfy.
+        requirement: &'static str,
+    },
+    /// The horizons must satisfy `1 ≤ Nc ≤ Np ≤ 200`.
+    Horizons {
+        /// Prediction horizon given.
+        horizon_p: usize,
+        /// Control horizon given.
+        horizon_c: usize,
+    },
+    /// The damping table was refused.
+    DampingTable(DampingTableError),
+    /// A restored state belongs to a controller with another control horizon.
+    StateMismatch {
+        /// This controller's `Nc`.
+        expected_horizon_c: usize,
+        /// The plan length found in the state.
+        found: usize,
+    },
+}
+
+impl std::fmt::Display for ControlError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::InvalidParameter {
+                name,
+                value,
+                requirement,
+            } => write!(f, "parameter {name} = {value} is invalid: it must be {requirement}"),
+            Self::Horizons {
+                horizon_p,
+                horizon_c,
+            } => write!(
+                f,
+                "horizons horizon_p = {horizon_p}, horizon_c = {horizon_c} are invalid: they must satisfy 1 <= horizon_c <= horizon_p <= {}",
+                ControllerConfig::MAX_HORIZON
+            ),
+            Self::DampingTable(e) => write!(f, "{e}"),
+            Self::StateMismatch {
+                expected_horizon_c,
+                found,
+            } => write!(
+                f,
+                "controller state has a plan of {found} increments, this controller plans {expected_horizon_c}"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ControlError {}
+
+impl From<DampingTableError> for ControlError {
+    fn from(e: DampingTableError) -> Self {
+        Self::DampingTable(e)
+    }
+}

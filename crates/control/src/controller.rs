@@ -1,0 +1,402 @@
+//! The controller of the four modes: one sample = observer update, adaptation, prediction
+//! model, QP, bounded command.
+//!
+//! Per sample `t_k`, with measured pose `η` and velocity `ν`:
+//! 1. the ESO advances to `η` with the acceleration the model in use explained over the last
+//!    sample, and gives the unexplained force `F̂` (body frame);
+//! 2. AMPC modes: `F̂` → equivalent current `ĉ` ([`crate::adaptation`]); the observer's
+//!    estimate is shifted by the change of the model, so model + estimate stay consistent;
+//! 3. the prediction model is the still-water one (`ĉ = 0`) or the adapted one, plus `F̂` as a
+//!    known force in the compensating modes. Compensating inside the model (rather than
+//!    subtracting `F̂` from the MPC's output) keeps the final command within Eq. 29-30;
+//! 4. the horizon `t_k … t_k + Np·T` of the reference is linearised, the QP solved; on
+//!    failure the rest of the last plan is followed. The command is then clipped to the
+//!    bounds (a no-op after a solved QP) so it never leaves them and is never NaN.
+//!
+//! The reported disturbance is always relative to the still-water model: `F_dis = D₀(ν̂) - D̂`
+//! with `D̂` the damping the observer says the robot feels; positive along an axis means the
+//! water pushes the robot that way (a current along +X gives `dist_x > 0` at heading 0).
+
+use nalgebra::{Vector2, Vector3, Vector6};
+use robot::damping::DampingTable;
+use serde::{Deserialize, Serialize};
+
+use crate::adaptation::equivalent_current;
+use crate::eso::{Eso, EsoDiscretisation};
+use crate::model::{
+    coefficients, damping, kinematics, relative_velocity, wrap_angle, ModelInputs, PredictionModel,
+};
+use crate::mpc::{HorizonStep, Mpc, QpStatus};
+use crate::params::{ControllerConfig, Mode, RobotParams};
+use crate::reference::{ExternalReference, ReferencePoint, Trajectory};
+use crate::ControlError;
+
+/// Where the reference comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ReferenceSource {
+    /// The pose on the controller's inputs, extrapolated (FMU `trajectory` = 0).
+    External,
+    /// A built-in trajectory (FMU `trajectory` = 1 rectangle, 2 line).
+    Trajectory(Trajectory),
+}
+
+impl ReferenceSource {
+    /// The source for an FMU `trajectory` code.
+    pub fn from_code(code: i32) -> Option<Self> {
+        match code {
+            0 => Some(Self::External),
+            1 => Some(Self::Trajectory(Trajectory::Rectangle)),
+            2 => Some(Self::Trajectory(Trajectory::Line)),
+            _ => None,
+        }
+    }
+}
+
+/// One measurement of the robot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    /// Pose `[x, y, ψ]`, inertial frame, m and rad.
+    pub eta: Vector3<f64>,
+    /// Velocity `[u, v, r]` over ground, body frame, m/s and rad/s.
+    pub nu: Vector3<f64>,
+}
+
+/// What one sample produces (the FMU's outputs).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControlOutput {
+    /// Command `[X, Y, N]`, body frame, N and N·m.
+    pub tau: Vector3<f64>,
+    /// Reference pose in use now.
+    pub reference: Vector3<f64>,
+    /// Observed disturbance force and moment relative to the still-water model, body frame.
+    pub disturbance: Vector3<f64>,
+    /// Surge damping coefficients `(a, b)` the prediction model uses at the measured state.
+    pub damping_surge: (f64, f64),
+    /// Outcome of this sample's QP.
+    pub qp_status: QpStatus,
+}
+
+/// Everything that evolves from sample to sample (an FMU state snapshot is this).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerState {
+    eso: Eso,
+    /// Last command.
+    tau: Vector3<f64>,
+    /// Increments planned for the coming samples by the last solved QP (the fallback plan).
+    plan: Vec<Vector3<f64>>,
+    /// Adapted current, inertial frame.
+    current: Vector2<f64>,
+    external: ExternalReference,
+    output: Option<ControlOutput>,
+}
+
+/// The controller: configuration, model data, solver and state.
+#[derive(Debug)]
+pub struct Controller {
+    config: ControllerConfig,
+    params: RobotParams,
+    table: DampingTable,
+    mode: Mode,
+    reference: ReferenceSource,
+    eso_discretisation: EsoDiscretisation,
+    mpc: Mpc,
+    steps: Vec<HorizonStep>,
+    state: ControllerState,
+}
+
+impl Controller {
+    /// A controller at rest (zero command, observer not started).
+    pub fn new(
+        config: ControllerConfig,
+        params: RobotParams,
+        table: DampingTable,
+        mode: Mode,
+        reference: ReferenceSource,
+    ) -> Result<Self, ControlError> {
+        config.validate()?;
+        params.validate()?;
+        table.validate()?;
+        let step = HorizonStep {
+            transition: nalgebra::Matrix6::identity(),
+            tau_ref: Vector3::zeros(),
+            defect: Vector6::zeros(),
+            nu_ref: Vector3::zeros(),
+        };
+        Ok(Self {
+            eso_discretisation: EsoDiscretisation::new(config.eso_bandwidth, config.sample_time),
+            mpc: Mpc::new(&config, &params),
+            steps: vec![step; config.horizon_p + 1],
+            state: ControllerState {
+                eso: Eso::default(),
+                tau: Vector3::zeros(),
+                plan: vec![Vector3::zeros(); config.horizon_c],
+                current: Vector2::zeros(),
+                external: ExternalReference::default(),
+                output: None,
+            },
+            config,
+            params,
+            table,
+            mode,
+            reference,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    /// The robot constants.
+    pub fn params(&self) -> &RobotParams {
+        &self.params
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The state to snapshot.
+    pub fn state(&self) -> &ControllerState {
+        &self.state
+    }
+
+    /// Restores a snapshot taken from a controller of the same configuration.
+    pub fn restore(&mut self, state: ControllerState) -> Result<(), ControlError> {
+        if state.plan.len() != self.config.horizon_c {
+            return Err(ControlError::StateMismatch {
+                expected_horizon_c: self.config.horizon_c,
+                found: state.plan.len(),
+            });
+        }
+        self.state = state;
+        Ok(())
+    }
+
+    /// The last sample's output (`None` before the first sample).
+    pub fn output(&self) -> Option<&ControlOutput> {
+        self.state.output.as_ref()
+    }
+
+    /// The adapted current (inertial frame, m/s; zero unless the mode adapts).
+    pub fn current_estimate(&self) -> Vector2<f64> {
+        self.state.current
+    }
+
+    /// The reference at time `t` from the configured source.
+    pub fn reference_at(&self, t: f64) -> ReferencePoint {
+        match self.reference {
+            ReferenceSource::External => self.state.external.sample(t),
+            ReferenceSource::Trajectory(trajectory) => trajectory.sample(t),
+        }
+    }
+
+    /// Runs one sample at time `t` (s): `measurement` of the robot, `external` the external
+    /// reference pose (used when the source is [`ReferenceSource::External`]).
+    pub fn step(
+        &mut self,
+        t: f64,
+        measurement: &Measurement,
+        external: &Vector3<f64>,
+    ) -> ControlOutput {
+        let finite = measurement
+            .eta
+            .iter()
+            .chain(measurement.nu.iter())
+            .all(|v| v.is_finite())
+            && t.is_finite()
+            && (self.reference != ReferenceSource::External
+                || external.iter().all(|v| v.is_finite()));
+        if !finite {
+            let previous = self.state.output.unwrap_or(ControlOutput {
+                tau: self.state.tau,
+                reference: Vector3::zeros(),
+                disturbance: Vector3::zeros(),
+                damping_surge: self.table.surge_at(0.0),
+                qp_status: QpStatus::NonFiniteData,
+            });
+            let output = ControlOutput {
+                qp_status: QpStatus::NonFiniteData,
+                ..previous
+            };
+            return self.follow_plan(None, output);
+        }
+        if self.reference == ReferenceSource::External {
+            self.state.external.record(t, *external);
+        }
+        let psi_measured = measurement.eta.z;
+        let rotation = kinematics(psi_measured);
+
+        // 1. Observer.
+        let eso = &mut self.state.eso;
+        if eso.is_started() {
+            let psi = eso.unwrap_heading(psi_measured);
+            eso.update(
+                &self.eso_discretisation,
+                Vector3::new(measurement.eta.x, measurement.eta.y, psi),
+            );
+        } else {
+            eso.start(measurement.eta, rotation * measurement.nu);
+        }
+        let inertia = Vector3::new(self.params.mass, self.params.mass, self.params.yaw_inertia);
+        let nu_hat = rotation.transpose() * eso.pose_rate();
+        let mut unexplained =
+            (rotation.transpose() * eso.unknown_acceleration()).component_mul(&inertia);
+        let current_before = if self.mode.adapts() {
+            self.state.current
+        } else {
+            Vector2::zeros()
+        };
+        let mut model_damping = damping(
+            &self.table,
+            &relative_velocity(psi_measured, &nu_hat, &current_before),
+        );
+        let felt = model_damping - unexplained;
+        let still_water = damping(&self.table, &nu_hat);
+        let disturbance = still_water - felt;
+
+        // 2. Adaptation.
+        if self.mode.adapts() {
+            let raw = equivalent_current(
+                &self.table,
+                psi_measured,
+                &nu_hat,
+                &felt.xy(),
+                &self.state.current,
+            );
+            let gain = self.config.sample_time
+                / (self.config.current_filter_time + self.config.sample_time);
+            self.state.current += (raw - self.state.current) * gain;
+            let adapted = damping(
+                &self.table,
+                &relative_velocity(psi_measured, &nu_hat, &self.state.current),
+            );
+            let change = adapted - model_damping;
+            self.state
+                .eso
+                .shift_unknown_acceleration(rotation * change.component_div(&inertia));
+            unexplained += change;
+            model_damping = adapted;
+        }
+
+        // 3. Prediction model.
+        let current = if self.mode.adapts() {
+            self.state.current
+        } else {
+            Vector2::zeros()
+        };
+        let force = if self.mode.compensates() {
+            rotation * unexplained
+        } else {
+            Vector3::zeros()
+        };
+        let model = PredictionModel {
+            params: &self.params,
+            table: &self.table,
+            inputs: ModelInputs { current, force },
+        };
+
+        // 4. Horizon and QP.
+        let np = self.config.horizon_p;
+        let dt = self.config.sample_time;
+        let mut points = Vec::with_capacity(np + 1);
+        for j in 0..=np {
+            points.push(self.reference_at(t + j as f64 * dt));
+        }
+        for j in 0..=np {
+            let point = &points[j];
+            let x_ref = point.state();
+            let step = &mut self.steps[j];
+            step.tau_ref = model.reference_input(point);
+            step.nu_ref = point.nu();
+            if j < np {
+                step.transition = nalgebra::Matrix6::identity() + model.jacobian(&x_ref) * dt;
+                let rate = model.derivative(&x_ref, &step.tau_ref);
+                let mut defect = x_ref + rate * dt - points[j + 1].state();
+                defect[2] = wrap_angle(defect[2]);
+                step.defect = defect;
+            }
+        }
+        let x_ref = points[0].state();
+        let mut error = Vector6::new(
+            measurement.eta.x,
+            measurement.eta.y,
+            psi_measured,
+            measurement.nu.x,
+            measurement.nu.y,
+            measurement.nu.z,
+        ) - x_ref;
+        error[2] = wrap_angle(error[2]);
+        let (plan, status) = self.mpc.solve(&error, &self.state.tau, &self.steps);
+
+        let output = ControlOutput {
+            tau: Vector3::zeros(),
+            reference: points[0].eta,
+            disturbance,
+            damping_surge: coefficients(
+                &self.table,
+                &relative_velocity(psi_measured, &measurement.nu, &current),
+            )[0],
+            qp_status: status,
+        };
+        let output = self.follow_plan(plan, output);
+
+        // 5. What the model explains over the coming sample, for the observer.
+        let known = (output.tau - model_damping).component_div(&inertia);
+        self.state.eso.set_known_acceleration(rotation * known);
+        output
+    }
+
+    /// Applies the first increment of `plan` (a new solution) or, when the QP failed, of the
+    /// rest of the previous plan; keeps the command within the bounds.
+    fn follow_plan(
+        &mut self,
+        plan: Option<Vec<Vector3<f64>>>,
+        mut output: ControlOutput,
+    ) -> ControlOutput {
+        if let Some(plan) = plan {
+            self.state.plan = plan;
+        }
+        let increment = self.state.plan[0];
+        self.state.plan.rotate_left(1);
+        if let Some(last) = self.state.plan.last_mut() {
+            *last = Vector3::zeros();
+        }
+        let previous = self.state.tau;
+        self.state.tau = previous + self.bounded_increment(&previous, &increment);
+        output.tau = self.state.tau;
+        self.state.output = Some(output);
+        output
+    }
+
+    /// `increment` limited to Eq. 29 and, scaled back along itself, to Eq. 30. When the
+    /// previous command is itself outside Eq. 30 (a lowered thrust limit), the increment moves
+    /// it towards the deliverable set instead.
+    fn bounded_increment(&self, previous: &Vector3<f64>, increment: &Vector3<f64>) -> Vector3<f64> {
+        let limit = self.config.increment_max;
+        let scale = Vector3::new(1.0, 1.0, self.params.yaw_scale());
+        let clip = |d: Vector3<f64>| {
+            Vector3::from_fn(|i, _| d[i].clamp(-limit * scale[i], limit * scale[i]))
+        };
+        let bound = self.params.thrust_bound();
+        if !self.params.is_deliverable(previous) {
+            let target = previous * (bound / self.params.thrust_norm(previous) * (1.0 - 1e-9));
+            return clip(target - previous);
+        }
+        let step = clip(*increment);
+        if self.params.is_deliverable(&(previous + step)) {
+            return step;
+        }
+        let (mut inside, mut outside) = (0.0, 1.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (inside + outside);
+            if self.params.is_deliverable(&(previous + step * mid)) {
+                inside = mid;
+            } else {
+                outside = mid;
+            }
+        }
+        step * inside
+    }
+}
