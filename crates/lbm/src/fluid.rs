@@ -583,6 +583,51 @@ impl<R: Real> Fluid<R> {
             })
             .sum()
     }
+
+    /// The populations between steps (post-collision, deviation form `f_i - w_i`, layout of the
+    /// module docs): with [`Self::steps`] and the wall velocities of [`Self::config`] this is the
+    /// whole evolving state, e.g. for a snapshot that [`Self::restore`] continues bit-identically.
+    pub fn populations(&self) -> &[R] {
+        &self.src
+    }
+
+    /// Restores a state taken with [`Self::populations`] and [`Self::steps`] from a lattice of
+    /// the same configuration (wall velocities are restored with [`Self::set_wall_velocity`]).
+    pub fn restore(&mut self, populations: &[R], steps: u64) -> Result<(), LbmError> {
+        if populations.len() != self.src.len() {
+            return Err(LbmError::InvalidParameter(format!(
+                "restore: {} populations for a lattice of {}",
+                populations.len(),
+                self.src.len()
+            )));
+        }
+        self.src.copy_from_slice(populations);
+        self.steps = steps;
+        self.clear_force();
+        Ok(())
+    }
+
+    /// Changes the velocity [m/s] of a [`Boundary::Velocity`] face (0-5, order of [`Faces`])
+    /// between steps: a time-varying inlet or current. Refuses other faces and velocities
+    /// above the Mach limit, leaving everything unchanged.
+    pub fn set_wall_velocity(&mut self, face: usize, velocity: [f64; 3]) -> Result<(), LbmError> {
+        if !matches!(self.config.faces.get(face), Some(Boundary::Velocity(_))) {
+            return Err(LbmError::InvalidParameter(format!(
+                "face {face} is not a velocity boundary"
+            )));
+        }
+        let lattice = velocity.map(|c| self.config.units.velocity_to_lattice(c));
+        let mach = lattice.iter().map(|c| c * c).sum::<f64>().sqrt() * 3f64.sqrt();
+        if !(mach <= self.config.mach_limit) {
+            return Err(LbmError::InvalidParameter(format!(
+                "face {face}: wall velocity {velocity:?} m/s is Mach {mach:.3}, above the limit {}",
+                self.config.mach_limit
+            )));
+        }
+        self.config.faces[face] = Boundary::Velocity(velocity);
+        self.inlet[face] = lattice;
+        Ok(())
+    }
 }
 
 fn raw_moments(g: &[f64; Q]) -> (f64, [f64; 3]) {
