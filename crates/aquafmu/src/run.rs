@@ -21,6 +21,10 @@ pub struct Args {
     /// Set a parameter, `COMPONENT.NAME=VALUE` (VALUE in TOML syntax: 3, 0.2, true, "text").
     #[arg(long = "set", value_name = "COMPONENT.NAME=VALUE")]
     settings: Vec<String>,
+    /// Write the system as an SSP 1.0 archive (SystemStructure.ssd and both FMUs) to this file
+    /// instead of running it.
+    #[arg(long, value_name = "FILE.ssp")]
+    ssp: Option<PathBuf>,
     /// Turn the FMUs' debug logging on and print every message they send.
     #[arg(long)]
     verbose: bool,
@@ -58,6 +62,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 format!("--set {setting}: {value} is not a number, boolean or string")
             })?;
         system.set_parameter(component.trim(), name.trim(), value)?;
+    }
+
+    if let Some(ssp) = &args.ssp {
+        system.write_ssp(ssp)?;
+        eprintln!(
+            "{}: SSP 1.0 archive written to {}",
+            args.system.display(),
+            ssp.display()
+        );
+        return Ok(());
     }
 
     let policy = if args.verbose {

@@ -20,6 +20,8 @@
 //! inputs = { current_x = 0.2 }         # constant values of unconnected inputs
 //! ```
 
+mod ssp;
+
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -158,10 +160,13 @@ struct Port {
 }
 
 /// An output feeding an input.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct Connection {
     from: Port,
     to: Port,
+    /// The variable names at both ends (for the SSP export).
+    from_variable: String,
+    to_variable: String,
 }
 
 /// A checked system, ready to run any number of times.
@@ -334,7 +339,8 @@ impl System {
                     "{context}: {to_name} is already fed by connection \"{first}\""
                 )));
             }
-            let (_, to_variable) = to_name.split_once('.').unwrap_or_default();
+            let variable = |name: &str| name.split_once('.').unwrap_or_default().1.to_owned();
+            let (from_variable, to_variable) = (variable(from_name), variable(to_name));
             if components[to.component]
                 .inputs
                 .iter()
@@ -344,7 +350,12 @@ impl System {
                     "{context}: {to_name} also has a constant value under [[fmu]] inputs"
                 )));
             }
-            connections.push(Connection { from, to });
+            connections.push(Connection {
+                from,
+                to,
+                from_variable,
+                to_variable,
+            });
         }
 
         let mut record_names = Vec::new();
