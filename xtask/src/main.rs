@@ -1,1 +1,46 @@
-fn main() {}
+//! Project automation (run through the `cargo xtask` alias):
+//!
+//! - `cargo xtask fmu`: build the FMU cdylibs in release mode and package
+//!   `target/fmu/<modelIdentifier>.fmu`; refresh `modelDescription/<modelIdentifier>.xml`.
+//! - `cargo xtask header`: regenerate `include/aquafmu_fmi2.h` with cbindgen.
+//! - `cargo xtask test`: everything — packaging, `cargo test --release --workspace`, the
+//!   fmpy tests in `.venv`, and the C harness under valgrind — closing with one
+//!   `N passed, M failed` line.
+
+mod docs;
+mod fmu;
+mod header;
+mod run;
+mod test_all;
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+
+/// The workspace root (the parent of this crate).
+fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives inside the workspace")
+        .to_path_buf()
+}
+
+/// Cargo's target directory (`CARGO_TARGET_DIR` or `<root>/target`).
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("target"))
+}
+
+fn main() -> Result<()> {
+    let command = std::env::args().nth(1).unwrap_or_default();
+    match command.as_str() {
+        "fmu" => {
+            fmu::build_all()?;
+            Ok(())
+        }
+        "header" => header::write(),
+        "test" => test_all::run(),
+        _ => bail!("usage: cargo xtask fmu | header | test"),
+    }
+}

@@ -106,8 +106,8 @@ pub unsafe extern "C" fn fmi2Instantiate(
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: NULL or a valid struct (documented contract); it is copied right away.
         let callbacks = unsafe { functions.as_ref() }.copied()?;
-        let logger = callbacks.logger.map(|logger| CallbackLogger {
-            logger,
+        let logger = callbacks.logger.is_some().then_some(CallbackLogger {
+            logger: callbacks.logger,
             environment: callbacks.componentEnvironment,
         });
         let logging_on = loggingOn != fmi2False;

@@ -22,7 +22,7 @@ pub(crate) struct Component {
     pub(crate) booleans: Vec<bool>,
 }
 
-/// The environment's logger callback with its environment pointer.
+/// The environment's logger callback (non-NULL) with its environment pointer.
 pub(crate) struct CallbackLogger {
     pub(crate) logger: fmi2CallbackLogger,
     pub(crate) environment: fmi2ComponentEnvironment,
@@ -35,13 +35,14 @@ fn c_text(text: &str) -> CString {
 
 impl EnvironmentLogger for CallbackLogger {
     fn log(&self, instance_name: &str, status: Status, category: &str, message: &str) {
+        let Some(logger) = self.logger else { return };
         let (name, category, message) = (c_text(instance_name), c_text(category), c_text(message));
         // SAFETY: the environment handed us this logger and environment pointer in
         // fmi2Instantiate for the lifetime of the instance; all string arguments are valid
         // NUL-terminated strings for the duration of the call, and the message is passed as
         // the argument of a literal "%s" format, never as the format itself.
         unsafe {
-            (self.logger)(
+            logger(
                 self.environment,
                 name.as_ptr(),
                 status.to_raw(),

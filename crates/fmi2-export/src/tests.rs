@@ -200,7 +200,7 @@ impl Host {
         };
         let environment = (&*messages as *const Messages).cast_mut().cast::<c_void>();
         let callbacks = fmi2CallbackFunctions {
-            logger: Some(logger),
+            logger,
             allocateMemory: None,
             freeMemory: None,
             stepFinished: None,

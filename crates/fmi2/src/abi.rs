@@ -68,34 +68,39 @@ pub const fmi2LastSuccessfulTime: fmi2StatusKind = 2;
 pub const fmi2Terminated: fmi2StatusKind = 3;
 
 /// `fmi2CallbackLogger`: `printf`-style; always call it with `"%s"` as the message format.
-pub type fmi2CallbackLogger = unsafe extern "C" fn(
-    componentEnvironment: fmi2ComponentEnvironment,
-    instanceName: fmi2String,
-    status: fmi2Status,
-    category: fmi2String,
-    message: fmi2String,
-    ...
-);
+/// Nullable, like every C function pointer.
+pub type fmi2CallbackLogger = Option<
+    unsafe extern "C" fn(
+        componentEnvironment: fmi2ComponentEnvironment,
+        instanceName: fmi2String,
+        status: fmi2Status,
+        category: fmi2String,
+        message: fmi2String,
+        ...
+    ),
+>;
 /// `fmi2CallbackAllocateMemory` (unused by aquafmu: `canNotUseMemoryManagementFunctions`).
-pub type fmi2CallbackAllocateMemory = unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void;
+pub type fmi2CallbackAllocateMemory =
+    Option<unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void>;
 /// `fmi2CallbackFreeMemory` (unused by aquafmu).
-pub type fmi2CallbackFreeMemory = unsafe extern "C" fn(obj: *mut c_void);
+pub type fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(obj: *mut c_void)>;
 /// `fmi2StepFinished` (unused: no asynchronous stepping).
-pub type fmi2StepFinished =
-    unsafe extern "C" fn(componentEnvironment: fmi2ComponentEnvironment, status: fmi2Status);
+pub type fmi2StepFinished = Option<
+    unsafe extern "C" fn(componentEnvironment: fmi2ComponentEnvironment, status: fmi2Status),
+>;
 
 /// `fmi2CallbackFunctions`, passed to `fmi2Instantiate`; the FMU copies it.
 #[repr(C)]
 #[derive(Clone, Copy)]
 pub struct fmi2CallbackFunctions {
     /// Logger; may be NULL (then nothing is logged).
-    pub logger: Option<fmi2CallbackLogger>,
+    pub logger: fmi2CallbackLogger,
     /// Allocator (ignored).
-    pub allocateMemory: Option<fmi2CallbackAllocateMemory>,
+    pub allocateMemory: fmi2CallbackAllocateMemory,
     /// Deallocator (ignored).
-    pub freeMemory: Option<fmi2CallbackFreeMemory>,
+    pub freeMemory: fmi2CallbackFreeMemory,
     /// Asynchronous step callback (ignored).
-    pub stepFinished: Option<fmi2StepFinished>,
+    pub stepFinished: fmi2StepFinished,
     /// Passed back as the first argument of the logger.
     pub componentEnvironment: fmi2ComponentEnvironment,
 }

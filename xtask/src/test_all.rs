@@ -1,0 +1,291 @@
+//! `cargo xtask test`: every test of the project in one command, closing with one
+//! `N passed, M failed` line (and a non-zero exit status when anything failed).
+//!
+//! 1. `cargo xtask fmu` (one check),
+//! 2. `cargo test --release --workspace` (its test counts),
+//! 3. `pytest tests/fmpy` in `.venv` with pinned fmpy and pytest (its counts; "no tests
+//!    collected" counts as a failure when test files exist),
+//! 4. the C harness `tests/c/test_plant.c` against the unpacked plant FMU, compiled with
+//!    `-Wall -Wextra -Werror` and run under valgrind (its counts, plus one failure when
+//!    valgrind finds errors or leaks).
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::process::Command;
+
+use anyhow::{bail, Context, Result};
+use fmi2::ModelDescription;
+
+use crate::fmu::{self, Packaged};
+use crate::run::{cargo, checked, tee};
+use crate::{target_dir, workspace_root};
+
+/// fmpy version the tests are pinned to (the newest on PyPI when this was written).
+const FMPY: &str = "fmpy==0.3.32";
+/// pytest version the tests are pinned to.
+const PYTEST: &str = "pytest==9.2.0";
+
+#[derive(Default)]
+struct Tally {
+    passed: usize,
+    failed: usize,
+    failures: Vec<String>,
+}
+
+impl Tally {
+    fn add(&mut self, what: &str, passed: usize, failed: usize) {
+        self.passed += passed;
+        self.failed += failed;
+        if failed > 0 {
+            self.failures.push(format!("{what}: {failed} failed"));
+        }
+    }
+
+    fn fail(&mut self, what: &str, error: &anyhow::Error) {
+        eprintln!("xtask test: {what} failed: {error:#}");
+        self.add(what, 0, 1);
+    }
+}
+
+/// Sums `test result: ... N passed; M failed` lines of cargo test output.
+fn cargo_counts(output: &str) -> (usize, usize) {
+    output
+        .lines()
+        .filter_map(|line| line.strip_prefix("test result: "))
+        .fold((0, 0), |(passed, failed), line| {
+            let count = |word: &str| {
+                line.split(';')
+                    .find_map(|part| {
+                        part.trim()
+                            .strip_suffix(word)
+                            .and_then(|n| n.trim().rsplit(' ').next()?.parse::<usize>().ok())
+                    })
+                    .unwrap_or(0)
+            };
+            (passed + count(" passed"), failed + count(" failed"))
+        })
+}
+
+/// Counts of a closing line such as `3 passed, 1 failed, 2 errors in 1.2s` (pytest) or
+/// `12 passed, 0 failed` (the C harness); errors count as failures.
+fn summary_counts(line: &str) -> (usize, usize) {
+    let words: Vec<&str> = line
+        .split(|c: char| c.is_whitespace() || c == ',' || c == '=')
+        .filter(|w| !w.is_empty())
+        .collect();
+    let mut counts = (0, 0);
+    for pair in words.windows(2) {
+        let Ok(n) = pair[0].parse::<usize>() else {
+            continue;
+        };
+        match pair[1] {
+            "passed" => counts.0 += n,
+            "failed" | "error" | "errors" => counts.1 += n,
+            _ => {}
+        }
+    }
+    counts
+}
+
+/// The last non-empty line that has a pass/fail count.
+fn last_summary(output: &str) -> Option<(usize, usize)> {
+    output
+        .lines()
+        .rev()
+        .map(summary_counts)
+        .find(|&(passed, failed)| passed + failed > 0)
+}
+
+pub fn run() -> Result<()> {
+    let root = workspace_root();
+    let mut tally = Tally::default();
+
+    let packaged = match fmu::build_all() {
+        Ok(packaged) => {
+            tally.add("cargo xtask fmu", 1, 0);
+            packaged
+        }
+        Err(error) => {
+            tally.fail("cargo xtask fmu", &error);
+            Vec::new()
+        }
+    };
+
+    let (status, output) = tee(cargo()
+        .args(["test", "--release", "--workspace"])
+        .current_dir(&root))?;
+    let (passed, failed) = cargo_counts(&output);
+    tally.add("cargo test", passed, failed);
+    if !status.success() && failed == 0 {
+        tally.fail(
+            "cargo test",
+            &anyhow::anyhow!("exited with {status} (build failure?)"),
+        );
+    }
+
+    match pytest(&root) {
+        Ok((passed, failed)) => tally.add("pytest tests/fmpy", passed, failed),
+        Err(error) => tally.fail("pytest tests/fmpy", &error),
+    }
+
+    match packaged.iter().find(|p| p.identifier == "aquafmu_plant") {
+        Some(plant) => match c_harness(&root, plant) {
+            Ok((passed, failed)) => tally.add("C harness", passed, failed),
+            Err(error) => tally.fail("C harness", &error),
+        },
+        None => tally.fail(
+            "C harness",
+            &anyhow::anyhow!("target/fmu/aquafmu_plant.fmu was not built"),
+        ),
+    }
+
+    for p in &packaged {
+        println!(
+            "xtask test: {}.so needs GLIBC {} at most",
+            p.identifier, p.glibc
+        );
+    }
+    for failure in &tally.failures {
+        println!("xtask test: FAILED {failure}");
+    }
+    println!("{} passed, {} failed", tally.passed, tally.failed);
+    if tally.failed > 0 {
+        std::process::exit(1);
+    }
+    Ok(())
+}
+
+/// Creates `.venv` with the pinned fmpy and pytest when needed, then runs pytest.
+fn pytest(root: &Path) -> Result<(usize, usize)> {
+    let tests = root.join("tests").join("fmpy");
+    let has_tests = std::fs::read_dir(&tests)?.filter_map(Result::ok).any(|e| {
+        let name = e.file_name();
+        let name = name.to_string_lossy();
+        name.starts_with("test_") && name.ends_with(".py")
+    });
+    let venv = root.join(".venv");
+    let python = venv.join("bin").join("python");
+    let ready = python.is_file()
+        && Command::new(&python)
+            .args(["-c", "import fmpy, pytest"])
+            .status()
+            .is_ok_and(|s| s.success());
+    if !ready {
+        checked(Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
+        checked(Command::new(&python).args(["-m", "pip", "install", "--quiet", FMPY, PYTEST]))?;
+    }
+    let (status, output) = tee(Command::new(&python)
+        .args(["-m", "pytest", "-q"])
+        .arg(&tests)
+        .current_dir(root))?;
+    match status.code() {
+        Some(5) if has_tests => {
+            bail!("pytest collected no tests although tests/fmpy has test files")
+        }
+        Some(5) => Ok((0, 0)),
+        _ => {
+            let (passed, failed) = last_summary(&output).unwrap_or((0, 0));
+            if !status.success() && failed == 0 {
+                bail!("pytest exited with {status}");
+            }
+            Ok((passed, failed))
+        }
+    }
+}
+
+/// `#define`s of the plant's GUID and value references, from its generated modelDescription,
+/// so the C harness uses the same numbers as the FMU.
+fn variables_header(description: &ModelDescription) -> String {
+    let mut header = String::from(
+        "/* Generated by cargo xtask test from the plant's modelDescription.xml. */\n",
+    );
+    let _ = writeln!(
+        header,
+        "#define AQUAFMU_PLANT_GUID \"{}\"",
+        description.guid
+    );
+    for variable in &description.model_variables.variables {
+        let _ = writeln!(
+            header,
+            "#define VR_{} {}u",
+            variable.name.to_ascii_uppercase(),
+            variable.value_reference
+        );
+    }
+    header
+}
+
+/// Unpacks the plant FMU, builds the C harness with warnings as errors and runs it under
+/// valgrind.
+fn c_harness(root: &Path, plant: &Packaged) -> Result<(usize, usize)> {
+    let work = target_dir().join("c-test");
+    let unpacked = work.join(plant.identifier);
+    if unpacked.exists() {
+        std::fs::remove_dir_all(&unpacked)?;
+    }
+    std::fs::create_dir_all(&unpacked)?;
+    let archive = std::fs::File::open(&plant.archive)
+        .with_context(|| format!("opening {}", plant.archive.display()))?;
+    zip::ZipArchive::new(archive)?.extract(&unpacked)?;
+    let xml = std::fs::read_to_string(unpacked.join("modelDescription.xml"))?;
+    let description = ModelDescription::from_xml(&xml)?;
+    std::fs::write(
+        work.join("plant_variables.h"),
+        variables_header(&description),
+    )?;
+
+    let executable = work.join("test_plant");
+    checked(
+        Command::new("gcc")
+            .args(["-std=c11", "-O1", "-g", "-Wall", "-Wextra", "-Werror", "-I"])
+            .arg(root.join("include"))
+            .arg("-I")
+            .arg(&work)
+            .arg(root.join("tests").join("c").join("test_plant.c"))
+            .arg("-o")
+            .arg(&executable)
+            .args(["-ldl", "-lm"]),
+    )?;
+    let (status, output) = tee(Command::new("valgrind")
+        .args([
+            "--quiet",
+            "--error-exitcode=99",
+            "--leak-check=full",
+            "--errors-for-leak-kinds=definite,indirect",
+            "--show-leak-kinds=definite,indirect",
+        ])
+        .arg(&executable)
+        .arg(&unpacked))?;
+    let (passed, mut failed) = last_summary(&output).context("the C harness printed no summary")?;
+    match status.code() {
+        Some(0) => {}
+        Some(99) => {
+            eprintln!("xtask test: valgrind reported errors or leaks");
+            failed += 1;
+        }
+        _ if failed > 0 => {}
+        _ => bail!("the C harness exited with {status}"),
+    }
+    Ok((passed, failed))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_are_read_from_each_runners_closing_line() {
+        let cargo = "test result: ok. 29 passed; 0 failed; 0 ignored\nfoo\ntest result: FAILED. 3 passed; 2 failed; 1 ignored; 0 measured\n";
+        assert_eq!(cargo_counts(cargo), (32, 2));
+        assert_eq!(
+            last_summary("...\n==== 12 passed, 1 failed, 2 errors in 3.40s ====\n"),
+            Some((12, 3))
+        );
+        assert_eq!(last_summary("15 passed in 0.2s\n"), Some((15, 0)));
+        assert_eq!(
+            last_summary("check ok\n41 passed, 0 failed\n\n"),
+            Some((41, 0))
+        );
+        assert_eq!(last_summary("nothing here\n"), None);
+    }
+}
