@@ -374,7 +374,9 @@ impl Controller {
     /// previous command is itself outside Eq. 30 (a lowered thrust limit), the increment moves
     /// it towards the deliverable set instead.
     fn bounded_increment(&self, previous: &Vector3<f64>, increment: &Vector3<f64>) -> Vector3<f64> {
-        let limit = self.config.increment_max;
+        // Shrunk by 1e-9 so that `τ - τ_prev` recomputed by a user stays within the limit
+        // despite the rounding of `τ_prev + Δτ`.
+        let limit = self.config.increment_max * (1.0 - 1e-9);
         let scale = Vector3::new(1.0, 1.0, self.params.yaw_scale());
         let clip = |d: Vector3<f64>| {
             Vector3::from_fn(|i, _| d[i].clamp(-limit * scale[i], limit * scale[i]))
