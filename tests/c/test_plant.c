@@ -1,0 +1,286 @@
+/* The plant FMU as a C host uses it: dlopen the library from the unpacked FMU, run
+ * instantiate -> setup -> initialise -> 1000 steps -> terminate -> free, and check the numbers
+ * and the error handling. Built by `cargo xtask test` with -Wall -Wextra -Werror and run under
+ * valgrind; plant_variables.h (GUID, value references) is generated from the FMU's own
+ * modelDescription.xml.
+ *
+ * usage: test_plant <unpacked-fmu-directory>
+ * prints one line per failed check and closes with "N passed, M failed". */
+
+#define _POSIX_C_SOURCE 200809L
+
+#include <dlfcn.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "aquafmu_fmi2.h"
+#include "plant_variables.h"
+
+/* Still-water surge damping of the paper (Eq. 37): a*u + b*u*|u| = X at terminal speed. */
+#define DAMPING_A (-0.0307)
+#define DAMPING_B 28.2862
+#define THRUST_X 1.0
+#define STEP 0.05
+#define STEPS 1000
+
+#define FMI2_FUNCTIONS(X)                                                                        \
+    X(GetTypesPlatform) X(GetVersion) X(SetDebugLogging) X(Instantiate) X(FreeInstance)          \
+    X(SetupExperiment) X(EnterInitializationMode) X(ExitInitializationMode) X(Terminate)         \
+    X(Reset) X(GetReal) X(GetInteger) X(GetBoolean) X(GetString) X(SetReal) X(SetInteger)        \
+    X(SetBoolean) X(SetString) X(GetFMUstate) X(SetFMUstate) X(FreeFMUstate)                    \
+    X(SerializedFMUstateSize) X(SerializeFMUstate) X(DeSerializeFMUstate)                        \
+    X(GetDirectionalDerivative) X(SetRealInputDerivatives) X(GetRealOutputDerivatives)           \
+    X(DoStep) X(CancelStep) X(GetStatus) X(GetRealStatus) X(GetIntegerStatus)                    \
+    X(GetBooleanStatus) X(GetStringStatus)
+
+/* One pointer per function, typed from the generated header's declaration. */
+typedef struct {
+#define DECLARE(name) __typeof__(fmi2##name) *name;
+    FMI2_FUNCTIONS(DECLARE)
+#undef DECLARE
+} Api;
+
+static int passed, failed;
+
+static void check(int ok, const char *what) {
+    if (ok) {
+        passed++;
+    } else {
+        failed++;
+        printf("FAIL: %s\n", what);
+    }
+}
+
+static char last_message[2048];
+static int error_messages;
+
+/* A real variadic logger: formats the FMU's "%s" message like any importer would. */
+static void logger(fmi2ComponentEnvironment environment, fmi2String instance_name, fmi2Status status,
+                   fmi2String category, fmi2String message, ...) {
+    va_list args;
+    va_start(args, message);
+    vsnprintf(last_message, sizeof last_message, message, args);
+    va_end(args);
+    if (status >= fmi2Error) {
+        error_messages++;
+    }
+    (void)environment;
+    (void)instance_name;
+    (void)category;
+}
+
+static int load(void *library, Api *api) {
+    int missing = 0;
+#define LOAD(name)                                                                               \
+    {                                                                                            \
+        void *symbol = dlsym(library, "fmi2" #name);                                             \
+        memcpy(&api->name, &symbol, sizeof symbol);                                              \
+        if (!symbol) {                                                                           \
+            printf("missing symbol fmi2%s\n", #name);                                            \
+            missing++;                                                                           \
+        }                                                                                        \
+    }
+    FMI2_FUNCTIONS(LOAD)
+#undef LOAD
+    return missing;
+}
+
+static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+static char resource_uri[4096];
+
+static fmi2Component instantiate(const Api *api, const char *name) {
+    return api->Instantiate(name, fmi2CoSimulation, AQUAFMU_PLANT_GUID, resource_uri, &callbacks, fmi2False,
+                            fmi2False);
+}
+
+/* Setup (stop time 50 s), initialise with the surge thrust set during initialisation. */
+static int initialise(const Api *api, fmi2Component c, double thrust) {
+    const fmi2ValueReference tau_x = VR_TAU_X;
+    return api->SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, STEP * STEPS) == fmi2OK &&
+           api->EnterInitializationMode(c) == fmi2OK && api->SetReal(c, &tau_x, 1, &thrust) == fmi2OK &&
+           api->ExitInitializationMode(c) == fmi2OK;
+}
+
+static double get(const Api *api, fmi2Component c, fmi2ValueReference vr) {
+    double value = NAN;
+    if (api->GetReal(c, &vr, 1, &value) != fmi2OK) {
+        return NAN;
+    }
+    return value;
+}
+
+/* Steps n times from step index `from`; returns 1 when every step returned fmi2OK. */
+static int run(const Api *api, fmi2Component c, int from, int n) {
+    for (int i = from; i < from + n; i++) {
+        if (api->DoStep(c, i * STEP, STEP, fmi2True) != fmi2OK) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* The call returns fmi2Error and the FMU logged an error message naming the problem. */
+static void check_error(fmi2Status status, const char *expected_text, const char *what) {
+    char description[2400];
+    snprintf(description, sizeof description, "%s returns fmi2Error", what);
+    check(status == fmi2Error, description);
+    snprintf(description, sizeof description, "%s logs an error mentioning \"%s\" (got \"%s\")", what, expected_text,
+             last_message);
+    check(error_messages > 0 && strstr(last_message, expected_text) != NULL, description);
+}
+
+#define EXPECT_ERROR(call, expected_text, what)                                                  \
+    do {                                                                                         \
+        error_messages = 0;                                                                      \
+        last_message[0] = '\0';                                                                  \
+        check_error((call), (expected_text), (what));                                            \
+    } while (0)
+
+static void test_run(const Api *api) {
+    fmi2Component c = instantiate(api, "plant");
+    check(c != NULL, "fmi2Instantiate returns an instance");
+    if (!c) {
+        return;
+    }
+    check(initialise(api, c, THRUST_X), "setup and initialisation succeed");
+    check(run(api, c, 0, STEPS), "1000 steps of 0.05 s succeed");
+
+    double u = get(api, c, VR_U), v = get(api, c, VR_V), r = get(api, c, VR_R), x = get(api, c, VR_X);
+    double expected = (-DAMPING_A + sqrt(DAMPING_A * DAMPING_A + 4.0 * DAMPING_B * THRUST_X)) / (2.0 * DAMPING_B);
+    printf("terminal surge speed %.6f m/s, analytic %.6f m/s (a = %g, b = %g, X = %g N)\n", u, expected, DAMPING_A,
+           DAMPING_B, THRUST_X);
+    check(fabs(u - expected) < 0.01 * expected, "terminal surge speed within 1 % of the root of a*u + b*u^2 = X");
+    check(fabs(v) < 1e-9 && fabs(r) < 1e-9, "pure surge thrust causes no sway or yaw");
+    check(x > expected * (STEP * STEPS - 10.0) && x < expected * STEP * STEPS, "distance travelled fits the speed");
+    double applied = get(api, c, VR_TAU_APPLIED_X), hydro = get(api, c, VR_F_HYDRO_X);
+    check(fabs(applied - THRUST_X) < 1e-9, "the propellers deliver the unsaturated 1 N");
+    check(fabs(applied + hydro) < 0.01 * THRUST_X, "at terminal speed the hydrodynamic force balances the thrust");
+
+    double time = NAN;
+    check(api->GetRealStatus(c, fmi2LastSuccessfulTime, &time) == fmi2OK && fabs(time - STEP * STEPS) < 1e-9,
+          "fmi2LastSuccessfulTime is the stop time");
+    EXPECT_ERROR(api->DoStep(c, STEP * STEPS, STEP, fmi2True), "stopTime", "a step beyond the stop time");
+    check(api->Reset(c) == fmi2OK && initialise(api, c, THRUST_X) && run(api, c, 0, 1), "reset recovers from the error");
+    check(api->Terminate(c) == fmi2OK, "fmi2Terminate");
+    api->FreeInstance(c);
+}
+
+static void test_errors(const Api *api) {
+    check(api->Instantiate("plant", fmi2CoSimulation, "{00000000-0000-0000-0000-000000000000}", resource_uri,
+                           &callbacks, fmi2False, fmi2False) == NULL,
+          "a foreign GUID is refused");
+    check(strstr(last_message, "GUID") != NULL, "the refusal names the GUID");
+
+    fmi2Component c = instantiate(api, "errors");
+    if (!c) {
+        check(0, "instantiate for the error cases");
+        return;
+    }
+    const fmi2ValueReference tau_x = VR_TAU_X, mass = VR_MASS, unknown = 99999;
+    double value = 0.0, nan = NAN;
+
+    EXPECT_ERROR(api->DoStep(c, 0.0, STEP, fmi2True), "fmi2DoStep", "fmi2DoStep before initialisation");
+
+    check(api->Reset(c) == fmi2OK && initialise(api, c, 0.0), "reset and initialise");
+    EXPECT_ERROR(api->GetReal(c, &unknown, 1, &value), "99999", "an unknown value reference");
+
+    check(api->Reset(c) == fmi2OK && initialise(api, c, 0.0), "reset and initialise");
+    EXPECT_ERROR(api->SetReal(c, &tau_x, 1, NULL), "NULL", "a NULL value array");
+
+    check(api->Reset(c) == fmi2OK && initialise(api, c, 0.0), "reset and initialise");
+    EXPECT_ERROR(api->SetReal(c, &tau_x, 1, &nan), "finite", "a NaN input");
+
+    check(api->Reset(c) == fmi2OK && initialise(api, c, 0.0), "reset and initialise");
+    value = 7.0;
+    EXPECT_ERROR(api->SetReal(c, &mass, 1, &value), "mass", "setting the fixed parameter mass after initialisation");
+    check(get(api, c, VR_MASS) != 7.0, "the rejected mass was not applied");
+
+    check(api->Reset(c) == fmi2OK, "reset");
+    check(api->GetReal(c, NULL, 0, NULL) == fmi2Error, "values cannot be read before initialisation");
+    api->FreeInstance(c);
+    api->FreeInstance(NULL);
+}
+
+static int same_speed_after(const Api *api, fmi2Component c, int from, double expected) {
+    double u;
+    if (!run(api, c, from, 100)) {
+        return 0;
+    }
+    u = get(api, c, VR_U);
+    return memcmp(&u, &expected, sizeof u) == 0;
+}
+
+static void test_state(const Api *api) {
+    fmi2Component c = instantiate(api, "state"), other = instantiate(api, "restored");
+    if (!c || !other || !initialise(api, c, THRUST_X) || !run(api, c, 0, 100)) {
+        check(0, "prepare the FMU-state test");
+        api->FreeInstance(c);
+        api->FreeInstance(other);
+        return;
+    }
+    fmi2FMUstate state = NULL, copy = NULL;
+    check(api->GetFMUstate(c, &state) == fmi2OK && state != NULL, "fmi2GetFMUstate");
+    check(run(api, c, 100, 100), "continue 100 steps");
+    double reference = get(api, c, VR_U);
+    check(api->SetFMUstate(c, state) == fmi2OK, "fmi2SetFMUstate");
+    check(same_speed_after(api, c, 100, reference), "the restored run continues bit-identically");
+
+    size_t size = 0;
+    check(api->SerializedFMUstateSize(c, state, &size) == fmi2OK && size > 0, "fmi2SerializedFMUstateSize");
+    fmi2Byte *bytes = malloc(size);
+    check(bytes && api->SerializeFMUstate(c, state, bytes, size) == fmi2OK, "fmi2SerializeFMUstate");
+    check(bytes && api->DeSerializeFMUstate(other, bytes, size, &copy) == fmi2OK && copy != NULL,
+          "fmi2DeSerializeFMUstate in another instance");
+    check(copy && api->SetFMUstate(other, copy) == fmi2OK, "the other instance takes the state");
+    check(same_speed_after(api, other, 100, reference), "the other instance continues bit-identically");
+    free(bytes);
+
+    check(api->FreeFMUstate(c, &state) == fmi2OK && state == NULL, "fmi2FreeFMUstate");
+    check(api->FreeFMUstate(other, &copy) == fmi2OK, "fmi2FreeFMUstate of the copy");
+    check(api->FreeFMUstate(c, &state) == fmi2OK, "fmi2FreeFMUstate(NULL) is a no-op");
+    api->FreeInstance(c);
+    api->FreeInstance(other);
+}
+
+static void test_two_instances(const Api *api) {
+    fmi2Component pushed = instantiate(api, "pushed"), idle = instantiate(api, "idle");
+    int ok = pushed && idle && initialise(api, pushed, THRUST_X) && initialise(api, idle, 0.0);
+    for (int i = 0; ok && i < 100; i++) {
+        ok = api->DoStep(pushed, i * STEP, STEP, fmi2True) == fmi2OK && api->DoStep(idle, i * STEP, STEP, fmi2True) == fmi2OK;
+    }
+    check(ok, "two instances step interleaved");
+    check(get(api, pushed, VR_U) > 0.1 && get(api, idle, VR_U) == 0.0, "two instances stay independent");
+    api->FreeInstance(pushed);
+    api->FreeInstance(idle);
+}
+
+int main(int argc, char **argv) {
+    if (argc != 2) {
+        fprintf(stderr, "usage: %s <unpacked-fmu-directory>\n", argv[0]);
+        return 2;
+    }
+    char library_path[4096];
+    snprintf(library_path, sizeof library_path, "%s/binaries/linux64/aquafmu_plant.so", argv[1]);
+    snprintf(resource_uri, sizeof resource_uri, "file://%s/resources", argv[1]);
+
+    void *library = dlopen(library_path, RTLD_NOW | RTLD_LOCAL);
+    check(library != NULL, "dlopen the plant library");
+    if (!library) {
+        printf("%s\n", dlerror());
+    } else {
+        Api api;
+        check(load(library, &api) == 0, "all 34 fmi2 functions resolve");
+        check(strcmp(api.GetTypesPlatform(), "default") == 0, "fmi2GetTypesPlatform is \"default\"");
+        check(strcmp(api.GetVersion(), "2.0") == 0, "fmi2GetVersion is \"2.0\"");
+        test_run(&api);
+        test_errors(&api);
+        test_state(&api);
+        test_two_instances(&api);
+        dlclose(library);
+    }
+    printf("%d passed, %d failed\n", passed, failed);
+    return failed ? 1 : 0;
+}
