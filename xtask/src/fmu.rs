@@ -1,9 +1,10 @@
 //! `cargo xtask fmu`: build each FMU cdylib, check what it exports, and zip the FMU.
 //!
 //! The modelDescription.xml comes from the FMU's own Rust table: the test that `export_fmu!`
-//! generates in the FMU crate writes `modelDescription/<id>.xml` when
-//! `AQUAFMU_WRITE_MODEL_DESCRIPTION=1` (so xtask never links an FMU crate, and one FMU crate
-//! that does not build yet cannot stop the other from being packaged).
+//! generates in the FMU crate writes `<dir>/<id>.xml` when `AQUAFMU_MODEL_DESCRIPTION_OUT=<dir>`
+//! (so xtask never links an FMU crate, and one FMU crate that does not build yet cannot stop
+//! the other from being packaged). `cargo xtask fmu` then refreshes the committed copy in
+//! `modelDescription/`; `cargo xtask test` instead fails when that copy is stale.
 
 use std::collections::BTreeSet;
 use std::fs::File;
@@ -89,6 +90,18 @@ pub struct Packaged {
     pub archive: PathBuf,
     /// Highest `GLIBC_x.y` symbol version the library needs (e.g. `"2.34"`).
     pub glibc: String,
+    /// Whether `modelDescription/<id>.xml` differed from the generated XML (and, with
+    /// [`Committed::Update`], was rewritten).
+    pub committed_copy_was_stale: bool,
+}
+
+/// What to do with the committed `modelDescription/<id>.xml`.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Committed {
+    /// Rewrite it when it differs (`cargo xtask fmu`).
+    Update,
+    /// Leave it alone and report whether it differs (`cargo xtask test`).
+    Verify,
 }
 
 impl FmuCrate {
@@ -104,7 +117,7 @@ impl FmuCrate {
 }
 
 /// Builds and packages every ready FMU; skips (and says so) the ones not written yet.
-pub fn build_all() -> Result<Vec<Packaged>> {
+pub fn build_all(committed: Committed) -> Result<Vec<Packaged>> {
     let mut packaged = Vec::new();
     for fmu in &FMU_CRATES {
         if !fmu.is_ready() {
@@ -114,7 +127,9 @@ pub fn build_all() -> Result<Vec<Packaged>> {
             );
             continue;
         }
-        packaged.push(package(fmu).with_context(|| format!("packaging {}", fmu.identifier))?);
+        packaged.push(
+            package(fmu, committed).with_context(|| format!("packaging {}", fmu.identifier))?,
+        );
     }
     for p in &packaged {
         println!(
@@ -126,7 +141,7 @@ pub fn build_all() -> Result<Vec<Packaged>> {
     Ok(packaged)
 }
 
-fn package(fmu: &FmuCrate) -> Result<Packaged> {
+fn package(fmu: &FmuCrate, committed: Committed) -> Result<Packaged> {
     checked(cargo().args(["build", "--release", "--lib", "-p", fmu.package]))?;
     let xml = model_description(fmu)?;
     let description = ModelDescription::from_xml(&xml).with_context(|| {
@@ -177,16 +192,20 @@ fn package(fmu: &FmuCrate) -> Result<Packaged> {
     zip.start_file("documentation/index.html", options)?;
     zip.write_all(crate::docs::index_html(&description).as_bytes())?;
     zip.finish()?;
+    let committed_copy_was_stale = sync_committed_copy(fmu, &xml, committed)?;
     Ok(Packaged {
         identifier: fmu.identifier,
         archive,
         glibc,
+        committed_copy_was_stale,
     })
 }
 
 /// Writes `modelDescription/<id>.xml` through the FMU crate's generated test and returns it.
 fn model_description(fmu: &FmuCrate) -> Result<String> {
     let test = "model_description_xml_is_current";
+    let out = target_dir().join("fmu").join("model-description");
+    std::fs::create_dir_all(&out)?;
     let mut command = cargo();
     command
         .args([
@@ -199,7 +218,7 @@ fn model_description(fmu: &FmuCrate) -> Result<String> {
             "--exact",
             test,
         ])
-        .env("AQUAFMU_WRITE_MODEL_DESCRIPTION", "1");
+        .env("AQUAFMU_MODEL_DESCRIPTION_OUT", &out);
     let (status, stdout) = tee(&mut command)?;
     if !status.success() || !stdout.contains("1 passed") {
         bail!(
@@ -207,10 +226,30 @@ fn model_description(fmu: &FmuCrate) -> Result<String> {
             fmu.package
         );
     }
+    let path = out.join(format!("{}.xml", fmu.identifier));
+    std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))
+}
+
+/// Compares the committed copy with the generated XML and rewrites it in update mode.
+fn sync_committed_copy(fmu: &FmuCrate, xml: &str, committed: Committed) -> Result<bool> {
     let path = workspace_root()
         .join("modelDescription")
         .join(format!("{}.xml", fmu.identifier));
-    std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))
+    let stale = !std::fs::read_to_string(&path).is_ok_and(|copy| copy == xml);
+    if stale {
+        match committed {
+            Committed::Update => {
+                std::fs::write(&path, xml)
+                    .with_context(|| format!("writing {}", path.display()))?;
+                println!("xtask fmu: updated {} (commit it)", path.display());
+            }
+            Committed::Verify => println!(
+                "xtask fmu: {} is stale: run `cargo xtask fmu` and commit it",
+                path.display()
+            ),
+        }
+    }
+    Ok(stale)
 }
 
 fn add_tree<W: Write + std::io::Seek>(

@@ -36,7 +36,7 @@ fn main() -> Result<()> {
     let command = std::env::args().nth(1).unwrap_or_default();
     match command.as_str() {
         "fmu" => {
-            fmu::build_all()?;
+            fmu::build_all(fmu::Committed::Update)?;
             Ok(())
         }
         "header" => header::write(),

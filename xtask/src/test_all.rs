@@ -1,7 +1,8 @@
 //! `cargo xtask test`: every test of the project in one command, closing with one
 //! `N passed, M failed` line (and a non-zero exit status when anything failed).
 //!
-//! 1. `cargo xtask fmu` (one check),
+//! 1. `cargo xtask fmu` (one check, plus one per FMU that its committed
+//!    `modelDescription/<id>.xml` is current — never rewritten here),
 //! 2. `cargo test --release --workspace` (its test counts),
 //! 3. `pytest tests/fmpy` in `.venv` with pinned fmpy and pytest (its counts; "no tests
 //!    collected" counts as a failure when test files exist),
@@ -100,9 +101,17 @@ pub fn run() -> Result<()> {
     let root = workspace_root();
     let mut tally = Tally::default();
 
-    let packaged = match fmu::build_all() {
+    let packaged = match fmu::build_all(fmu::Committed::Verify) {
         Ok(packaged) => {
             tally.add("cargo xtask fmu", 1, 0);
+            for p in &packaged {
+                let stale = usize::from(p.committed_copy_was_stale);
+                tally.add(
+                    &format!("modelDescription/{}.xml is current", p.identifier),
+                    1 - stale,
+                    stale,
+                );
+            }
             packaged
         }
         Err(error) => {

@@ -28,21 +28,25 @@ pub mod __private {
 
     /// The generated test behind `export_fmu!`: the committed
     /// `modelDescription/<modelIdentifier>.xml` (searched upwards from the FMU crate) must equal
-    /// the generated XML; with `AQUAFMU_WRITE_MODEL_DESCRIPTION=1` it is (re)written instead.
+    /// the generated XML. With `AQUAFMU_MODEL_DESCRIPTION_OUT=<dir>` it writes
+    /// `<dir>/<modelIdentifier>.xml` instead (how `cargo xtask fmu` obtains the XML).
     pub fn check_committed_model_description<D: FmuDefinition>(manifest_dir: &str) {
         let xml = model_description_xml::<D>();
         let identifier = D::model_info().model_identifier;
+        if let Some(out) =
+            std::env::var_os("AQUAFMU_MODEL_DESCRIPTION_OUT").filter(|dir| !dir.is_empty())
+        {
+            let path = std::path::Path::new(&out).join(format!("{identifier}.xml"));
+            std::fs::write(&path, &xml)
+                .unwrap_or_else(|error| panic!("cannot write {}: {error}", path.display()));
+            return;
+        }
         let directory = std::path::Path::new(manifest_dir)
             .ancestors()
             .map(|dir| dir.join("modelDescription"))
             .find(|dir| dir.is_dir())
             .unwrap_or_else(|| panic!("no modelDescription/ directory above {manifest_dir}"));
         let path = directory.join(format!("{identifier}.xml"));
-        if std::env::var_os("AQUAFMU_WRITE_MODEL_DESCRIPTION").is_some_and(|v| v == "1") {
-            std::fs::write(&path, &xml)
-                .unwrap_or_else(|error| panic!("cannot write {}: {error}", path.display()));
-            return;
-        }
         let committed = std::fs::read_to_string(&path).unwrap_or_default();
         assert!(
             committed == xml,
