@@ -1,0 +1,200 @@
+//! The controller model behind the FMU trait: table/implementation consistency, sampling at
+//! multiples of `sample_time` whatever the communication step, a closed loop with the plant,
+//! FMU state bytes, refused parameters, and the committed resource file.
+
+use std::path::PathBuf;
+
+use aquafmu_controller::model::{ControllerModel, DAMPING_TABLE_FILE};
+use aquafmu_controller::variables::{model_info, vr};
+use fmi2::abi::Status;
+use fmi2::model::{FmuModel, InstantiateContext, LogSink, VariableKind};
+use nalgebra::Vector2;
+use robot::damping::DampingTable;
+use robot::surrogate::{Plant, PlantConfig};
+
+/// Collects log lines.
+#[derive(Default)]
+struct Log(Vec<(Status, String, String)>);
+
+impl LogSink for Log {
+    fn log(&mut self, status: Status, category: &str, message: &str) {
+        self.0
+            .push((status, category.to_owned(), message.to_owned()));
+    }
+    fn is_enabled(&self, _category: &str) -> bool {
+        true
+    }
+}
+
+fn crate_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn controller() -> ControllerModel {
+    ControllerModel::instantiate(&InstantiateContext {
+        instance_name: "controller".into(),
+        resources: Some(crate_dir().join("resources")),
+        logging_on: false,
+    })
+    .unwrap()
+}
+
+fn set_measurement(c: &mut ControllerModel, values: [f64; 6]) {
+    for (i, v) in values.iter().enumerate() {
+        c.set_real(vr::X_MEAS + i as u32, *v).unwrap();
+    }
+}
+
+fn command(c: &ControllerModel) -> [f64; 3] {
+    [vr::TAU_X, vr::TAU_Y, vr::TAU_N].map(|r| c.get_real(r).unwrap())
+}
+
+#[test]
+fn committed_damping_table_is_the_papers() {
+    let committed =
+        std::fs::read_to_string(crate_dir().join("resources").join(DAMPING_TABLE_FILE)).unwrap();
+    assert_eq!(committed, format!("{}\n", DampingTable::paper().to_json()));
+}
+
+#[test]
+fn every_variable_is_implemented_and_starts_at_its_start_value() {
+    let info = model_info();
+    info.validate().unwrap();
+    let c = controller();
+    for v in &info.variables {
+        match &v.kind {
+            VariableKind::Real { start, .. } => {
+                let value = c.get_real(v.value_reference).unwrap();
+                if let Some(start) = start {
+                    assert_eq!(value, *start, "{}", v.name);
+                }
+            }
+            VariableKind::Integer { start, .. } => {
+                let value = c.get_integer(v.value_reference).unwrap();
+                if let Some(start) = start {
+                    assert_eq!(value, *start, "{}", v.name);
+                }
+            }
+            other => panic!("{}: unexpected kind {other:?}", v.name),
+        }
+    }
+    assert_eq!(c.get_integer(vr::QP_STATUS).unwrap(), -1);
+    // Still-water surge coefficients (Eq. 37) before the first sample.
+    assert_eq!(c.get_real(vr::DAMPING_A).unwrap(), -0.0307);
+    assert_eq!(c.get_real(vr::DAMPING_B).unwrap(), 28.2862);
+}
+
+/// Commands after running to `until` with communication step `h`, constant inputs (robot at
+/// rest 0.5 m from an external reference at the origin).
+fn commands_with_step(h: f64, until: f64) -> Vec<(f64, [f64; 3])> {
+    let mut c = controller();
+    let mut log = Log::default();
+    c.set_integer(vr::TRAJECTORY, 0).unwrap();
+    set_measurement(&mut c, [0.5, -0.2, 0.0, 0.0, 0.0, 0.0]);
+    c.exit_initialization_mode(&mut log).unwrap();
+    let steps = (until / h).round() as usize;
+    (0..steps)
+        .map(|k| {
+            c.do_step(k as f64 * h, h, &mut log).unwrap();
+            ((k + 1) as f64 * h, command(&c))
+        })
+        .collect()
+}
+
+#[test]
+fn samples_fall_on_multiples_of_the_sample_time_whatever_the_step() {
+    let reference = commands_with_step(0.1, 1.2);
+    // 0.1 s steps: one sample per step, each command differs from the previous one.
+    assert!(reference.windows(2).all(|w| w[0].1 != w[1].1));
+    // 0.025 s steps: the command changes only in steps that start on a sample (t0 = 0.1 k),
+    // and equals the 0.1 s run at every common point.
+    let fine = commands_with_step(0.025, 1.2);
+    for (k, w) in fine.windows(2).enumerate() {
+        let step_start = (k + 1) as f64 * 0.025;
+        let on_sample = ((step_start / 0.1).round() * 0.1 - step_start).abs() < 1e-9;
+        assert_eq!(w[0].1 != w[1].1, on_sample, "step starting at {step_start}");
+    }
+    for (t, tau) in &reference {
+        let same = fine.iter().find(|(tf, _)| (tf - t).abs() < 1e-9).unwrap();
+        assert_eq!(same.1, *tau, "t = {t}");
+    }
+    // 0.3 s steps (three samples per step, inputs held): the same commands at 0.3 s multiples.
+    let coarse = commands_with_step(0.3, 1.2);
+    for (t, tau) in &coarse {
+        let same = reference
+            .iter()
+            .find(|(tr, _)| (tr - t).abs() < 1e-9)
+            .unwrap();
+        assert_eq!(same.1, *tau, "t = {t}");
+    }
+}
+
+#[test]
+fn closed_loop_with_the_plant_follows_the_line_against_a_cross_current() {
+    let mut c = controller();
+    let mut log = Log::default();
+    c.set_integer(vr::MODE, 3).unwrap();
+    c.set_integer(vr::TRAJECTORY, 2).unwrap();
+    c.exit_initialization_mode(&mut log).unwrap();
+    let mut plant = Plant::new(PlantConfig::default(), 0.0).unwrap();
+    plant.set_current(Vector2::new(0.0, 0.2));
+    let mut worst: f64 = 0.0;
+    for k in 0..500 {
+        let t = k as f64 * 0.1;
+        let m = plant.state().measurement;
+        set_measurement(&mut c, [m.eta.x, m.eta.y, m.eta.z, m.nu.x, m.nu.y, m.nu.z]);
+        c.do_step(t, 0.1, &mut log).unwrap();
+        assert_eq!(c.get_integer(vr::QP_STATUS).unwrap(), 0, "t = {t}");
+        let tau = command(&c);
+        plant.set_command(tau.into());
+        plant.advance(0.1).unwrap();
+        if t >= 10.0 {
+            let reference = control::Trajectory::Line.sample(t + 0.1).eta;
+            worst = worst.max((plant.state().eta - reference).xy().norm());
+        }
+    }
+    assert!(worst < 0.01, "worst error after 10 s: {worst} m");
+    // The adapted current and the observed push along +Y.
+    let current = Vector2::new(
+        c.get_real(vr::CURRENT_EST_X).unwrap(),
+        c.get_real(vr::CURRENT_EST_Y).unwrap(),
+    );
+    assert!(
+        (current - Vector2::new(0.0, 0.2)).norm() < 0.01,
+        "{current}"
+    );
+    assert!(c.get_real(vr::DIST_Y).unwrap() > 0.5);
+}
+
+#[test]
+fn saved_state_continues_bit_identically() {
+    let mut c = controller();
+    let mut log = Log::default();
+    c.set_integer(vr::TRAJECTORY, 1).unwrap();
+    c.exit_initialization_mode(&mut log).unwrap();
+    let drive = |c: &mut ControllerModel, log: &mut Log, k: usize| {
+        let t = k as f64 * 0.1;
+        set_measurement(c, [-3.0 + 0.01 * t, -3.0 + 0.002 * t, 0.0, 0.05, 0.0, 0.0]);
+        c.do_step(t, 0.1, log).unwrap();
+        command(c)
+    };
+    for k in 0..30 {
+        drive(&mut c, &mut log, k);
+    }
+    let bytes = c.save_state().unwrap();
+    let first: Vec<_> = (30..50).map(|k| drive(&mut c, &mut log, k)).collect();
+    let mut other = controller();
+    other.load_state(&bytes).unwrap();
+    let second: Vec<_> = (30..50).map(|k| drive(&mut other, &mut log, k)).collect();
+    assert_eq!(first, second);
+    assert!(other.load_state(b"{}").is_err());
+}
+
+#[test]
+fn inconsistent_horizons_are_refused_at_initialisation() {
+    let mut c = controller();
+    c.set_integer(vr::HORIZON_P, 4).unwrap();
+    c.set_integer(vr::HORIZON_C, 5).unwrap();
+    let err = c.exit_initialization_mode(&mut Log::default()).unwrap_err();
+    assert!(err.to_string().contains("horizon_c"), "{err}");
+}
