@@ -3,7 +3,7 @@
 //!
 //! 1. `cargo xtask fmu` (one check, plus one per FMU that its committed
 //!    `modelDescription/<id>.xml` is current — never rewritten here),
-//! 2. `cargo test --release --workspace` (its test counts),
+//! 2. `cargo test --release --workspace --no-fail-fast` (its test counts),
 //! 3. `pytest tests/fmpy` in `.venv` with pinned fmpy and pytest (its counts; "no tests
 //!    collected" counts as a failure when test files exist),
 //! 4. the C harness `tests/c/test_plant.c` against the unpacked plant FMU, compiled with
@@ -121,7 +121,7 @@ pub fn run() -> Result<()> {
     };
 
     let (status, output) = tee(cargo()
-        .args(["test", "--release", "--workspace"])
+        .args(["test", "--release", "--workspace", "--no-fail-fast"])
         .current_dir(&root))?;
     let (passed, failed) = cargo_counts(&output);
     tally.add("cargo test", passed, failed);

@@ -134,6 +134,30 @@ mod tests {
         assert_eq!(dir("file:///"), PathBuf::from("/"));
     }
 
+    /// Percent-encodes every byte outside RFC 3986's unreserved set (and keeps `/`).
+    fn encode(path: &str) -> String {
+        path.bytes()
+            .map(|b| {
+                if b.is_ascii_alphanumeric() || b"-._~/".contains(&b) {
+                    (b as char).to_string()
+                } else {
+                    format!("%{b:02X}")
+                }
+            })
+            .collect()
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn any_encoded_path_decodes_to_itself(segments in proptest::collection::vec("[^/\\x00]{1,12}", 1..5), trailing_slash: bool, form in 0usize..3) {
+            let path = format!("/{}", segments.join("/"));
+            let encoded = encode(&path);
+            let prefix = ["file://", "file:", "file://localhost"][form];
+            let location = format!("{prefix}{encoded}{}", if trailing_slash { "/" } else { "" });
+            proptest::prop_assert_eq!(resource_directory(&location).unwrap(), PathBuf::from(&path));
+        }
+    }
+
     #[test]
     fn other_schemes_hosts_and_bad_escapes_are_refused() {
         assert!(matches!(
