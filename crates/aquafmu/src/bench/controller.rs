@@ -1,6 +1,167 @@
-//! `aquafmu bench controller` (being written).
+//! `aquafmu bench controller`: wall time of one controller sample (ESO update, adaptation,
+//! linearisation over the horizon, Clarabel QP, bounded command) at the defaults
+//! `Np = 20`, `Nc = 5`, `T = 0.1 s`.
+//!
+//! The samples are those of a real run: the whole rect02 scenario (200 s, current (0.2, 0.2)
+//! m/s, the paper's measurement noise, seed 1) in closed loop with the surrogate plant, so the
+//! QPs have the active constraints of a run against the current (the upstream legs saturate
+//! the propellers). Only `Controller::step` is timed, not the plant. The headline figures are
+//! those of MPC+ESO+adaptation (the most work per sample); each mode is reported as well.
+//! Targets: median ≤ 0.5 ms, p99 ≤ 2 ms (the machine is shared: p99 suffers from neighbours).
+
+use std::time::Instant;
+
+use control::{
+    Controller, ControllerConfig, Measurement, Mode, ReferenceSource, RobotParams, Trajectory,
+};
+use nalgebra::{Vector2, Vector3};
+use robot::damping::DampingTable;
+use robot::surrogate::{NoiseStd, Plant, PlantConfig};
+use serde::Serialize;
+
+/// Samples before timing starts (first solver build, caches).
+const WARM_UP: usize = 20;
+
+#[derive(Serialize)]
+struct ModeTiming {
+    mode: &'static str,
+    samples: usize,
+    median_s: f64,
+    p99_s: f64,
+    max_s: f64,
+}
+
+#[derive(Serialize)]
+struct Report {
+    horizon_p: usize,
+    horizon_c: usize,
+    median_s: f64,
+    p99_s: f64,
+    scenario: &'static str,
+    /// 1-minute load average when the run ended (`/proc/loadavg`): above the core count,
+    /// neighbours preempt the controller and the p99 measures them.
+    load_average: Option<f64>,
+    modes: Vec<ModeTiming>,
+}
+
+fn load_average() -> Option<f64> {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+fn time_mode(mode: Mode) -> anyhow::Result<Vec<f64>> {
+    let config = ControllerConfig::default();
+    let trajectory = Trajectory::Rectangle;
+    let mut plant = Plant::new(
+        PlantConfig {
+            initial_pose: trajectory.sample(0.0).eta,
+            noise: NoiseStd {
+                position: 0.02,
+                heading: 0.01,
+                velocity: 0.0,
+                yaw_rate: 0.0,
+            },
+            seed: 1,
+            ..PlantConfig::default()
+        },
+        0.0,
+    )?;
+    plant.set_current(Vector2::new(0.2, 0.2));
+    let mut controller = Controller::new(
+        config,
+        RobotParams::default(),
+        DampingTable::paper(),
+        mode,
+        ReferenceSource::Trajectory(trajectory),
+    )?;
+    let samples = (trajectory.duration() / config.sample_time).round() as usize;
+    let mut times = Vec::with_capacity(samples);
+    for k in 0..samples {
+        let m = plant.state().measurement;
+        let measurement = Measurement {
+            eta: m.eta,
+            nu: m.nu,
+        };
+        let t = k as f64 * config.sample_time;
+        let start = Instant::now();
+        let out = controller.step(t, &measurement, &Vector3::zeros());
+        let elapsed = start.elapsed().as_secs_f64();
+        if k >= WARM_UP {
+            times.push(elapsed);
+        }
+        plant.set_command(out.tau);
+        plant.advance(config.sample_time)?;
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(times)
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let index = ((sorted.len() - 1) as f64 * q).round() as usize;
+    sorted[index]
+}
 
 /// Runs the benchmark.
-pub fn run(_json: bool) -> anyhow::Result<()> {
-    anyhow::bail!("bench controller is not built yet")
+pub fn run(json: bool) -> anyhow::Result<()> {
+    let config = ControllerConfig::default();
+    let mut modes = Vec::new();
+    for (name, mode) in [
+        ("mpc", Mode::Mpc),
+        ("mpc_eso", Mode::MpcEso),
+        ("ampc", Mode::Ampc),
+        ("ampc_eso", Mode::AmpcEso),
+    ] {
+        let times = time_mode(mode)?;
+        modes.push(ModeTiming {
+            mode: name,
+            samples: times.len(),
+            median_s: quantile(&times, 0.5),
+            p99_s: quantile(&times, 0.99),
+            max_s: quantile(&times, 1.0),
+        });
+    }
+    let headline = modes
+        .iter()
+        .find(|m| m.mode == "ampc_eso")
+        .expect("ampc_eso was timed");
+    let (median_s, p99_s, samples) = (headline.median_s, headline.p99_s, headline.samples);
+    let report = Report {
+        horizon_p: config.horizon_p,
+        horizon_c: config.horizon_c,
+        median_s,
+        p99_s,
+        scenario: "rect02",
+        load_average: load_average(),
+        modes,
+    };
+    if json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        println!(
+            "controller step (ESO + QP), Np = {}, Nc = {}, rect02 closed loop, {} samples per mode",
+            report.horizon_p, report.horizon_c, samples
+        );
+        println!(
+            "{:<10} {:>12} {:>12} {:>12}",
+            "mode", "median [ms]", "p99 [ms]", "max [ms]"
+        );
+        for m in &report.modes {
+            println!(
+                "{:<10} {:>12.3} {:>12.3} {:>12.3}",
+                m.mode,
+                m.median_s * 1e3,
+                m.p99_s * 1e3,
+                m.max_s * 1e3
+            );
+        }
+        println!("targets: median <= 0.5 ms, p99 <= 2 ms");
+        if let Some(load) = report.load_average {
+            println!("load average {load:.2} (p99 includes preemption by other processes when it exceeds the core count)");
+        }
+    }
+    Ok(())
 }
