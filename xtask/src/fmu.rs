@@ -19,44 +19,7 @@ use zip::CompressionMethod;
 
 use crate::run::{cargo, checked, output, tee};
 use crate::{target_dir, workspace_root};
-
-/// The 34 functions of FMI 2.0 Co-Simulation, which must be exactly the exported symbols.
-pub const FMI2_FUNCTIONS: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
+use fmi2::abi::FMI2_FUNCTION_NAMES;
 
 /// One FMU crate of the workspace.
 pub struct FmuCrate {
@@ -284,7 +247,7 @@ fn check_exports(library: &Path) -> Result<()> {
         .lines()
         .filter_map(|line| line.split_whitespace().next())
         .collect();
-    let expected: BTreeSet<&str> = FMI2_FUNCTIONS.into_iter().collect();
+    let expected: BTreeSet<&str> = FMI2_FUNCTION_NAMES.into_iter().collect();
     if exported != expected {
         let extra: Vec<_> = exported.difference(&expected).collect();
         let missing: Vec<_> = expected.difference(&exported).collect();

@@ -60,7 +60,7 @@ mod tests {
             .filter_map(|line| line.split('(').next()?.rsplit([' ', '*']).next())
             .filter(|name| name.starts_with("fmi2"))
             .collect();
-        assert_eq!(functions, crate::fmu::FMI2_FUNCTIONS);
+        assert_eq!(functions, fmi2::abi::FMI2_FUNCTION_NAMES);
         for declaration in [
             "typedef void *fmi2Component;",
             "typedef int fmi2Status;",
