@@ -209,18 +209,10 @@ fn disturbance(
     // disturbance of its own run (it depends on the velocity the run had).
     let truth = [BLACK, RGBColor(140, 140, 140)];
     let eso_runs = runs.iter().enumerate().filter(|(index, _)| index % 2 == 1);
+    let mut truths_x = Vec::new();
+    let mut truths_y = Vec::new();
     for ((index, (label, recording)), true_colour) in eso_runs.zip(truth) {
         let colour = COLOURS[index % COLOURS.len()];
-        x.push((
-            format!("true, {label}"),
-            true_colour,
-            column(recording, "true_dist.x")?,
-        ));
-        y.push((
-            format!("true, {label}"),
-            true_colour,
-            column(recording, "true_dist.y")?,
-        ));
         x.push((
             format!("ESO, {label}"),
             colour,
@@ -231,7 +223,20 @@ fn disturbance(
             colour,
             column(recording, "controller.dist_y")?,
         ));
+        truths_x.push((
+            format!("true, {label}"),
+            true_colour,
+            column(recording, "true_dist.x")?,
+        ));
+        truths_y.push((
+            format!("true, {label}"),
+            true_colour,
+            column(recording, "true_dist.y")?,
+        ));
     }
+    // The true disturbance on top of the noisier estimates.
+    x.extend(truths_x);
+    y.extend(truths_y);
     panels(
         path,
         &format!(

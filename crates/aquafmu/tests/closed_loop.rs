@@ -1,0 +1,238 @@
+//! The master and the `experiment` command on the real FMUs (`target/fmu/`, built by
+//! `cargo xtask fmu`; `AQUAFMU_FMU_DIR` points elsewhere).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use robot::damping::DampingTable;
+
+fn fmu_dir() -> PathBuf {
+    let directory = std::env::var_os("AQUAFMU_FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"));
+    for name in ["aquafmu_plant.fmu", "aquafmu_controller.fmu"] {
+        assert!(
+            directory.join(name).is_file(),
+            "{} not found: build the FMUs with `cargo xtask fmu`",
+            directory.join(name).display()
+        );
+    }
+    directory
+}
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn aquafmu(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_aquafmu"))
+        .args(args)
+        .current_dir(workspace())
+        .output()
+        .unwrap()
+}
+
+/// `systems/closed_loop.toml` with another stop time, algorithm and seed, FMUs from
+/// [`fmu_dir`], written into `directory`.
+fn closed_loop(directory: &Path, stop_time: f64, algorithm: &str, seed: i64) -> PathBuf {
+    let text = std::fs::read_to_string(workspace().join("systems/closed_loop.toml")).unwrap();
+    let mut system: toml::Table = toml::from_str(&text).unwrap();
+    system.insert("stop_time".into(), stop_time.into());
+    system.insert("algorithm".into(), algorithm.into());
+    for component in system["fmu"].as_array_mut().unwrap() {
+        let component = component.as_table_mut().unwrap();
+        let file = Path::new(component["path"].as_str().unwrap())
+            .file_name()
+            .unwrap()
+            .to_owned();
+        component.insert(
+            "path".into(),
+            fmu_dir().join(file).display().to_string().into(),
+        );
+        if component["name"].as_str() == Some("plant") {
+            let parameters = component["parameters"].as_table_mut().unwrap();
+            parameters.insert("seed".into(), seed.into());
+        }
+    }
+    let path = directory.join(format!("closed_loop_{algorithm}_{seed}.toml"));
+    std::fs::write(&path, toml::to_string(&system).unwrap()).unwrap();
+    path
+}
+
+/// Runs a system file; returns the CSV header and rows.
+fn run(system: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let csv_path = system.with_extension("csv");
+    let output = aquafmu(&[
+        "run",
+        system.to_str().unwrap(),
+        "--out",
+        csv_path.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let mut reader = csv::Reader::from_path(&csv_path).unwrap();
+    let header = reader
+        .headers()
+        .unwrap()
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    let rows = reader
+        .records()
+        .map(|record| {
+            record
+                .unwrap()
+                .iter()
+                .map(|field| field.parse().unwrap())
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+fn column(header: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
+    let index = header.iter().position(|column| column == name).unwrap();
+    rows.iter().map(|row| row[index]).collect()
+}
+
+#[test]
+fn the_plant_alone_reaches_the_still_water_terminal_speed() {
+    let directory = tempfile::tempdir().unwrap();
+    let system = directory.path().join("open_loop.toml");
+    let plant = fmu_dir().join("aquafmu_plant.fmu");
+    std::fs::write(
+        &system,
+        format!(
+            "stop_time = 20.0\nstep = 0.1\nrecord = [\"plant.u\", \"plant.v\", \"plant.r\"]\n\
+             [[fmu]]\nname = \"plant\"\npath = \"{}\"\ninputs = {{ tau_x = 1.0 }}\n",
+            plant.display()
+        ),
+    )
+    .unwrap();
+    let (header, rows) = run(&system);
+    // Surge force 1 N against a·u + b·u|u| (Eq. 37, still water): u∞ = (-a + √(a² + 4b)) / 2b.
+    // The time constant m / (a + 2b·u∞) is 0.63 s, so after 20 s u is at u∞.
+    let (a, b) = DampingTable::paper().surge_at(0.0);
+    let terminal = (-a + (a * a + 4.0 * b).sqrt()) / (2.0 * b);
+    let u = column(&header, &rows, "plant.u");
+    assert!(
+        (u[rows.len() - 1] - terminal).abs() < 1e-9,
+        "{} vs {terminal}",
+        u[rows.len() - 1]
+    );
+    assert_eq!(u[0], 0.0);
+    for name in ["plant.v", "plant.r"] {
+        assert!(
+            column(&header, &rows, name)
+                .iter()
+                .all(|value| value.abs() < 1e-12),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn gauss_seidel_applies_the_command_at_once_and_jacobi_one_step_later() {
+    let directory = tempfile::tempdir().unwrap();
+    let (header, gauss) = run(&closed_loop(directory.path(), 10.0, "gauss-seidel", 1));
+    let (_, jacobi) = run(&closed_loop(directory.path(), 10.0, "jacobi", 1));
+    assert_eq!(gauss.len(), 101);
+    for (rows, delay) in [(&gauss, 0), (&jacobi, 1)] {
+        let commanded = column(&header, rows, "controller.tau_x");
+        let delivered = column(&header, rows, "plant.tau_applied_x");
+        let limit = 1.8 * std::f64::consts::SQRT_2; // two ±1.8 N propellers at 45°
+        let mut compared = 0;
+        for k in 1 + delay..rows.len() {
+            if commanded[k - delay].abs() < 0.9 * limit {
+                assert!(
+                    (delivered[k] - commanded[k - delay]).abs() < 1e-9,
+                    "row {k}"
+                );
+                compared += 1;
+            }
+        }
+        assert!(compared > 50, "{compared} unsaturated samples compared");
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_run_and_another_seed_another() {
+    let directory = tempfile::tempdir().unwrap();
+    let (_, first) = run(&closed_loop(directory.path(), 5.0, "gauss-seidel", 7));
+    let second_dir = tempfile::tempdir().unwrap();
+    let (_, second) = run(&closed_loop(second_dir.path(), 5.0, "gauss-seidel", 7));
+    let (_, other) = run(&closed_loop(directory.path(), 5.0, "gauss-seidel", 8));
+    assert_eq!(first, second);
+    assert_ne!(first, other);
+}
+
+#[test]
+fn experiment_json_has_the_interface_shape_and_repeats_exactly() {
+    let directory = tempfile::tempdir().unwrap();
+    let out = directory.path().to_str().unwrap();
+    let run = || {
+        let output = aquafmu(&[
+            "experiment",
+            "--scenario",
+            "line02",
+            "--runs",
+            "1",
+            "--json",
+            "--out",
+            out,
+        ]);
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&output.stdout).unwrap()
+    };
+    let document = run();
+    assert_eq!(document["scenario"], "line02");
+    assert_eq!(document["fidelity"], "surrogate");
+    assert_eq!(document["runs"], 1);
+    for controller in ["mpc", "mpc_eso", "ampc", "ampc_eso"] {
+        for key in ["mae_x", "mae_y"] {
+            let value = document["controllers"][controller][key].as_f64().unwrap();
+            assert!(value > 0.0 && value < 0.5, "{controller} {key} = {value}");
+        }
+    }
+    assert_eq!(document["controllers"]["mpc"]["reduction_x_pct"], 0.0);
+    assert_eq!(document["controllers"]["ampc_eso"]["paper_mae_y"], 0.056);
+    assert_eq!(run(), document, "the same seeds give the same numbers");
+    for file in [
+        "line02/runs/ampc_eso_seed0.csv",
+        "line02/trajectories.png",
+        "summary_line02.json",
+    ] {
+        assert!(directory.path().join(file).is_file(), "{file}");
+    }
+}
+
+#[test]
+fn the_lbm_fidelity_is_refused_with_the_plants_reason() {
+    let directory = tempfile::tempdir().unwrap();
+    let out = directory.path().to_str().unwrap();
+    let output = aquafmu(&[
+        "experiment",
+        "--scenario",
+        "line02",
+        "--runs",
+        "1",
+        "--fidelity",
+        "lbm",
+        "--out",
+        out,
+    ]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("plant: fmi2ExitInitializationMode returned fmi2Error"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("fidelity = 1"), "{stderr}");
+}
