@@ -18,7 +18,7 @@ use tempfile::TempDir;
 use fmi2::abi::{
     fmi2Boolean, fmi2CallbackFunctions, fmi2CoSimulation, fmi2Component, fmi2ComponentEnvironment,
     fmi2False, fmi2Integer, fmi2Real, fmi2Status, fmi2String, fmi2True, fmi2Type,
-    fmi2ValueReference as Vr, Status,
+    fmi2ValueReference as Vr, Status, FMI2_FUNCTION_NAMES,
 };
 
 use super::Error;
@@ -52,46 +52,6 @@ extern "C" {
     fn calloc(count: usize, size: usize) -> *mut c_void;
     fn free(pointer: *mut c_void);
 }
-
-/// The 34 functions of FMI 2.0 Co-Simulation. A conforming FMU exports all of them, and other
-/// importers (fmpy, fmusim) refuse an FMU that lacks any, so the master checks them all even
-/// though it calls only some.
-pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
 
 /// The functions the master calls, with their C signatures.
 struct Api {
@@ -164,7 +124,9 @@ impl Library {
                 }
             })?;
 
-        let missing: Vec<&'static str> = FMI2_CS_FUNCTIONS
+        // A conforming FMU exports all 34 and other importers (fmpy, fmusim) refuse one that
+        // lacks any, so all are checked although the master calls only some.
+        let missing: Vec<&'static str> = FMI2_FUNCTION_NAMES
             .iter()
             .copied()
             // SAFETY: only the address is looked up; `*const c_void` is not called.
