@@ -321,7 +321,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let elapsed = started.elapsed().as_secs_f64();
 
     let mut summaries = Vec::new();
-    let mut markdown = String::new();
+    let scenario_name = match args.scenario {
+        ScenarioArg::All => "all",
+        _ => SCENARIOS[scenarios[0]].name,
+    };
+    let mut markdown = format!(
+        "Tracking experiments: `aquafmu experiment --scenario {scenario_name} --fidelity {} \
+         --runs {}`. Mean absolute error of the true position against the reference over the \
+         whole run, mean ± standard deviation over the noise seeds; reduction against MPC. The \
+         plant model has no vision latency or thruster dynamics, so the absolute errors are \
+         several times smaller than the paper's (shared/paper/NOTES.md): compare reductions \
+         and ordering.\n\n",
+        args.fidelity.name(),
+        args.runs
+    );
     for (slot, &index) in scenarios.iter().enumerate() {
         let scenario = &SCENARIOS[index];
         let of_scenario: Vec<&RunResult> = results.iter().filter(|r| r.scenario == slot).collect();
@@ -362,7 +375,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let summary_name = match args.scenario {
         ScenarioArg::All => "summary".to_owned(),
-        _ => format!("summary_{}", SCENARIOS[scenarios[0]].name),
+        _ => format!("summary_{scenario_name}"),
     };
     std::fs::write(args.out.join(format!("{summary_name}.md")), &markdown)?;
     std::fs::write(
