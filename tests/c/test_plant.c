@@ -4,8 +4,10 @@
  * valgrind; plant_variables.h (GUID, value references) is generated from the FMU's own
  * modelDescription.xml.
  *
- * usage: test_plant <unpacked-fmu-directory>
- * prints one line per failed check and closes with "N passed, M failed". */
+ * usage: test_plant <unpacked-plant-fmu> [<unpacked-controller-fmu>]
+ * With the controller (AQUAFMU_CONTROLLER_GUID defined in plant_variables.h), it also checks
+ * that two different FMUs loaded globally into one process each run their own model.
+ * Prints one line per failed check and closes with "N passed, M failed". */
 
 #define _POSIX_C_SOURCE 200809L
 
@@ -257,9 +259,43 @@ static void test_two_instances(const Api *api) {
     api->FreeInstance(idle);
 }
 
+#ifdef AQUAFMU_CONTROLLER_GUID
+/* Both libraries are loaded RTLD_GLOBAL, the plant first: were any symbol the exports call
+ * internally interposable, the controller's fmi2Instantiate would reach the plant's model and
+ * refuse the controller's GUID. */
+static void test_two_fmus_in_one_process(const char *plant_library_path, const char *controller_dir) {
+    char library_path[4096], uri[4096];
+    snprintf(library_path, sizeof library_path, "%s/binaries/linux64/aquafmu_controller.so", controller_dir);
+    snprintf(uri, sizeof uri, "file://%s/resources", controller_dir);
+    void *plant = dlopen(plant_library_path, RTLD_NOW | RTLD_GLOBAL);
+    void *controller = dlopen(library_path, RTLD_NOW | RTLD_GLOBAL);
+    check(plant && controller, "the plant and the controller load together");
+    if (plant && controller) {
+        Api plant_api, controller_api;
+        check(load(plant, &plant_api) == 0 && load(controller, &controller_api) == 0, "both resolve all 34 functions");
+        fmi2Component c = controller_api.Instantiate("controller", fmi2CoSimulation, AQUAFMU_CONTROLLER_GUID, uri,
+                                                     &callbacks, fmi2False, fmi2False);
+        fmi2Component p = plant_api.Instantiate("plant", fmi2CoSimulation, AQUAFMU_PLANT_GUID, resource_uri,
+                                                &callbacks, fmi2False, fmi2False);
+        check(c != NULL && p != NULL, "each library instantiates its own model");
+        check(controller_api.Instantiate("x", fmi2CoSimulation, AQUAFMU_PLANT_GUID, uri, &callbacks, fmi2False,
+                                         fmi2False) == NULL,
+              "the controller library refuses the plant's GUID");
+        controller_api.FreeInstance(c);
+        plant_api.FreeInstance(p);
+    }
+    if (controller) {
+        dlclose(controller);
+    }
+    if (plant) {
+        dlclose(plant);
+    }
+}
+#endif
+
 int main(int argc, char **argv) {
-    if (argc != 2) {
-        fprintf(stderr, "usage: %s <unpacked-fmu-directory>\n", argv[0]);
+    if (argc != 2 && argc != 3) {
+        fprintf(stderr, "usage: %s <unpacked-plant-fmu> [<unpacked-controller-fmu>]\n", argv[0]);
         return 2;
     }
     char library_path[4096];
@@ -281,6 +317,12 @@ int main(int argc, char **argv) {
         test_two_instances(&api);
         dlclose(library);
     }
+#ifdef AQUAFMU_CONTROLLER_GUID
+    check(argc == 3, "the unpacked controller FMU is given");
+    if (argc == 3) {
+        test_two_fmus_in_one_process(library_path, argv[2]);
+    }
+#endif
     printf("%d passed, %d failed\n", passed, failed);
     return failed ? 1 : 0;
 }

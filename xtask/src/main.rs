@@ -6,6 +6,7 @@
 //! - `cargo xtask test`: everything — packaging, `cargo test --release --workspace`, the
 //!   fmpy tests in `.venv`, and the C harness under valgrind — closing with one
 //!   `N passed, M failed` line.
+//! - `cargo xtask test-c`: packaging and the C harness only.
 
 mod docs;
 mod fmu;
@@ -41,6 +42,7 @@ fn main() -> Result<()> {
         }
         "header" => header::write(),
         "test" => test_all::run(),
-        _ => bail!("usage: cargo xtask fmu | header | test"),
+        "test-c" => test_all::run_c(),
+        _ => bail!("usage: cargo xtask fmu | header | test | test-c"),
     }
 }
