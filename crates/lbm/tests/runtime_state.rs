@@ -82,5 +82,8 @@ fn wall_velocity_refuses_other_faces_and_supersonic_values() {
     assert!(fluid.set_wall_velocity(7, [0.01, 0.0, 0.0]).is_err());
     // 1 m/s is lattice 0.5, Mach 0.87 > 0.5
     assert!(fluid.set_wall_velocity(0, [1.0, 0.0, 0.0]).is_err());
-    assert_eq!(fluid.config().faces[0], Boundary::Velocity([0.01, 0.0, 0.0]));
+    assert_eq!(
+        fluid.config().faces[0],
+        Boundary::Velocity([0.01, 0.0, 0.0])
+    );
 }

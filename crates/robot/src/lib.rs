@@ -19,6 +19,8 @@
 pub mod allocation;
 pub mod body;
 pub mod damping;
+pub mod geometry;
+pub mod rigid_body;
 pub mod surrogate;
 
 pub use damping::DampingTableError;
@@ -42,6 +44,8 @@ pub enum RobotError {
         /// Time into the step at which the state stopped being finite, s.
         after: f64,
     },
+    /// The IB-LBM fluid refused a configuration or diverged (the message says where and when).
+    Fluid(lbm::LbmError),
 }
 
 impl std::fmt::Display for RobotError {
@@ -57,11 +61,18 @@ impl std::fmt::Display for RobotError {
                 f,
                 "the state became non-finite {after} s into the step (inputs too large?); state left unchanged"
             ),
+            Self::Fluid(e) => write!(f, "IB-LBM plant: {e}"),
         }
     }
 }
 
 impl std::error::Error for RobotError {}
+
+impl From<lbm::LbmError> for RobotError {
+    fn from(e: lbm::LbmError) -> Self {
+        Self::Fluid(e)
+    }
+}
 
 impl From<DampingTableError> for RobotError {
     fn from(e: DampingTableError) -> Self {

@@ -1,0 +1,501 @@
+//! 3-DOF horizontal Newton-Euler motion of a rigid body in the IB-LBM fluid.
+//!
+//! The body moves in the horizontal plane only (surge, sway, yaw; heave, roll and pitch are
+//! held by buoyancy and the paper's assumptions). Generalised velocity
+//! `q = [V_x, V_y, r]` in the **fluid (inertial) frame**, so Newton's law needs no Coriolis
+//! term; the body-frame `ν = [u, v, r]` is `R(ψ)ᵀ q`.
+//!
+//! # The equations
+//!
+//! With the direct-forcing immersed boundary the fluid inside the marker surface stays part of
+//! the lattice, and the IB reaction `F_IB` (what [`lbm::ImmersedBoundary`] returns) also
+//! contains the force that accelerates that enclosed fluid. The hydrodynamic load on the real
+//! body is therefore `F_IB + d/dt P_V`, with `P_V = ρ ∫_V [u_x, u_y, x u_y - y u_x] dV` the
+//! enclosed fluid's momentum (the internal-mass correction of Uhlmann 2005 / Kempe & Fröhlich
+//! 2012), and Newton-Euler reads
+//!
+//! ```text
+//! M_b q̇ = T + F_IB(q) + dP_V/dt        M_b = diag(m, m, I_z),  T = thrust (fluid frame)
+//! ```
+//!
+//! # Why it is implicit in F_IB and uses the lattice's P_V (the density ratio)
+//!
+//! The robot is lighter than the fluid it encloses: 6.7 kg against ρV = 8.2 kg for
+//! [`Surface::robot`], **density ratio m/ρV = 0.82**. The usual rigid approximation
+//! `dP_V/dt ≈ ρV q̇` moves `ρV` to the left, `(m - ρV) q̇ = …`, a negative mass, and the
+//! coupling diverges (explicitly for m/ρV below ≈ 1.2; we saw it diverge at 0.82 even with
+//! the implicit IB force below). Instead:
+//! - the direct forcing with one pass is affine in the body velocity: marker `k` gets
+//!   `F_k = g_k (U_k(q) - u*_k)` with `g_k = α ρ_k A_k Δx/Δt` and `u*_k, ρ_k` the unforced
+//!   velocity and density interpolated with Peskin's kernel, so `F_IB(q) = A - K q` with
+//!   `K = Σ g_k B_kᵀ B_k`, `A = Σ g_k B_kᵀ u*_k`, `B_k` the 2×3 map from `q` to the marker's
+//!   horizontal velocity. This module interpolates `u*_k` itself (the same kernel and node
+//!   rules as the solver) and treats `F_IB` implicitly;
+//! - `P_V` is summed from the lattice itself (smoothed volume fraction, see
+//!   [`RigidBody::enclosed_momentum`]) and its change over the previous step is used, lagged.
+//!
+//! Per lattice step:
+//!
+//! ```text
+//! (M_b + Δt K) q^{n+1} = M_b q^n + Δt (T + A) + (P_V^n - P_V^{n-1})
+//! ```
+//!
+//! The left-hand matrix is positive definite for any mass, and the markers then get the
+//! velocities of `q^{n+1}`; the solver's returned reaction equals `A - K q^{n+1}` to
+//! round-off (tested). Released spheres with density ratios 0.5, 0.82 and 1 accelerate
+//! smoothly and monotonically (tested at Δx = 0.05 m, sound speeds 2.9 and 11.5 m/s); at the
+//! terminal speed the thrust balances the IB reaction (tested against a towed body). The
+//! momentum of body plus exterior fluid, `m q + P_lattice - P_V`, changes by the thrust only,
+//! up to the one-step lag of `P_V`.
+//!
+//! The coupled body uses one forcing pass (multi-direct forcing would not be affine in the
+//! way used here); the characterisation runs use the same setting, so the identified damping
+//! and the moving plant see the same numerical body. Note that at a few cells per diameter the
+//! diffuse interface drags a shell of about one Δx of exterior fluid with the body: a sphere
+//! of D = 6 Δx accelerates as if its added mass were several times the potential-flow `ρV/2`.
+
+use std::collections::HashMap;
+
+use lbm::fluid::Boundary;
+use lbm::ibm::peskin4;
+use lbm::{Fluid, ImmersedBoundary, Markers, Real};
+use nalgebra::{Matrix3, Vector3};
+
+use crate::geometry::Surface;
+use crate::RobotError;
+
+/// Gain α of the direct forcing (Eq. 18; 2 with Guo's half-force velocity).
+pub const FORCING_GAIN: f64 = 2.0;
+
+/// Inertia of the body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inertia {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Yaw moment of inertia about the body origin, kg·m².
+    pub yaw_inertia: f64,
+}
+
+/// Pose and velocity in the fluid frame (positions in the lattice's coordinates, node
+/// `(i, j, k)` at `(i, j, k) Δx`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BodyState {
+    /// Position of the body origin `[x, y, z]`, m (z is held).
+    pub position: [f64; 3],
+    /// Heading ψ, rad (continuous, not wrapped).
+    pub heading: f64,
+    /// `q = [V_x, V_y, r]`: velocity in the fluid frame, m/s, and yaw rate, rad/s.
+    pub velocity: [f64; 3],
+    /// The enclosed fluid's momentum `[P_x, P_y, L_z]` at the start of the last step
+    /// (kg·m/s, kg·m²/s), for the lagged internal-fluid correction; `None` before the first.
+    pub enclosed_momentum: Option<[f64; 3]>,
+}
+
+impl BodyState {
+    /// Body-frame velocity `ν = [u, v, r]`.
+    pub fn body_velocity(&self) -> [f64; 3] {
+        let (s, c) = self.heading.sin_cos();
+        let [vx, vy, r] = self.velocity;
+        [c * vx + s * vy, -s * vx + c * vy, r]
+    }
+}
+
+/// Generalised horizontal loads `[F_x, F_y, N]` (N, N, N·m) of one lattice step, fluid frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepLoads {
+    /// The immersed-boundary reaction the solver returned.
+    pub immersed_boundary: [f64; 3],
+    /// The hydrodynamic load on the body: the reaction plus the enclosed-fluid correction.
+    pub hydrodynamic: [f64; 3],
+}
+
+/// A rigid body coupled to a fluid through its marker surface.
+#[derive(Clone, Debug)]
+pub struct RigidBody {
+    surface: Surface,
+    inertia: Inertia,
+    ib: ImmersedBoundary,
+    markers: Markers,
+    /// Interpolated `(ρ [kg/m³], u* [m/s])` per marker.
+    sampled: Vec<(f64, [f64; 3])>,
+    node_cache: HashMap<usize, (f64, [f64; 3])>,
+}
+
+impl RigidBody {
+    /// A body of the given surface and inertia (mass and yaw inertia finite and > 0).
+    pub fn new(surface: Surface, inertia: Inertia) -> Result<Self, RobotError> {
+        for (name, value) in [("mass", inertia.mass), ("yaw_inertia", inertia.yaw_inertia)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(RobotError::InvalidParameter {
+                    name,
+                    value,
+                    requirement: "finite and > 0",
+                });
+            }
+        }
+        let n = surface.points.len();
+        Ok(Self {
+            markers: Markers {
+                positions: vec![[0.0; 3]; n],
+                velocities: vec![[0.0; 3]; n],
+                areas: surface.areas.clone(),
+            },
+            surface,
+            inertia,
+            ib: ImmersedBoundary::new(1, FORCING_GAIN)?,
+            sampled: Vec::with_capacity(n),
+            node_cache: HashMap::new(),
+        })
+    }
+
+    /// The marker surface (body frame).
+    pub fn surface(&self) -> &Surface {
+        &self.surface
+    }
+
+    /// The inertia.
+    pub fn inertia(&self) -> Inertia {
+        self.inertia
+    }
+
+    /// The markers as last handed to the solver (fluid frame).
+    pub fn markers(&self) -> &Markers {
+        &self.markers
+    }
+
+    fn place(&mut self, state: &BodyState) {
+        self.markers.positions = self.surface.placed(state.position, state.heading);
+    }
+
+    fn set_marker_velocities(&mut self, state: &BodyState, q: [f64; 3]) {
+        let c = state.position;
+        for (x, u) in self
+            .markers
+            .positions
+            .iter()
+            .zip(self.markers.velocities.iter_mut())
+        {
+            *u = [
+                q[0] - q[2] * (x[1] - c[1]),
+                q[1] + q[2] * (x[0] - c[0]),
+                0.0,
+            ];
+        }
+    }
+
+    /// Holds the body at its pose, moving with its present velocity (a towed or fixed body),
+    /// forces the fluid for its next step and returns the IB reaction `[F_x, F_y, N]`.
+    pub fn hold<R: Real>(
+        &mut self,
+        fluid: &mut Fluid<R>,
+        state: &BodyState,
+    ) -> Result<[f64; 3], RobotError> {
+        self.place(state);
+        self.set_marker_velocities(state, state.velocity);
+        let load = self.ib.apply(fluid, &self.markers, state.position)?;
+        Ok([load.force[0], load.force[1], load.torque[2]])
+    }
+
+    /// One coupled lattice step under the thrust `[T_x, T_y, N]` (fluid frame): solves the
+    /// implicit body update (module docs), forces the fluid, steps it and moves the body.
+    ///
+    /// On a fluid error the body state is left unchanged.
+    pub fn step<R: Real>(
+        &mut self,
+        fluid: &mut Fluid<R>,
+        state: &mut BodyState,
+        thrust: [f64; 3],
+    ) -> Result<StepLoads, RobotError> {
+        let units = *fluid.units();
+        let dt = units.dt;
+        self.place(state);
+        self.sample(fluid);
+        let (k, a) = self.linear_response(state, units.dx, dt);
+        let enclosed = Vector3::from(self.enclosed_momentum(fluid, state));
+        let previous = state.enclosed_momentum.map_or(enclosed, Vector3::from);
+        let correction = enclosed - previous;
+        let m_b = Vector3::new(
+            self.inertia.mass,
+            self.inertia.mass,
+            self.inertia.yaw_inertia,
+        );
+        let q_old = Vector3::from(state.velocity);
+        let lhs = Matrix3::from_diagonal(&m_b) + k * dt;
+        let rhs = m_b.component_mul(&q_old) + (Vector3::from(thrust) + a) * dt + correction;
+        let q_new = lhs
+            .lu()
+            .solve(&rhs)
+            .filter(|q| q.iter().all(|v| v.is_finite()))
+            .ok_or(RobotError::NonFiniteState { after: 0.0 })?;
+        let q: [f64; 3] = q_new.into();
+        self.set_marker_velocities(state, q);
+        let load = self.ib.apply(fluid, &self.markers, state.position)?;
+        fluid.step()?;
+        let reaction = [load.force[0], load.force[1], load.torque[2]];
+        state.velocity = q;
+        state.position[0] += dt * q[0];
+        state.position[1] += dt * q[1];
+        state.heading += dt * q[2];
+        state.enclosed_momentum = Some(enclosed.into());
+        Ok(StepLoads {
+            immersed_boundary: reaction,
+            hydrodynamic: core::array::from_fn(|i| reaction[i] + correction[i] / dt),
+        })
+    }
+
+    /// `ρ ∫_V [u_x, u_y, x u_y - y u_x] dV` over the solid (relative to the body origin), from
+    /// the lattice with the smoothed volume fraction `φ = clamp(1/2 - d/Δx, 0, 1)` of each node
+    /// (`d` the signed distance), so that the integral varies continuously as the body moves.
+    pub fn enclosed_momentum<R: Real>(&self, fluid: &Fluid<R>, state: &BodyState) -> [f64; 3] {
+        let dx = fluid.units().dx;
+        let size = fluid.size();
+        let c = state.position;
+        let reach = self.surface.horizontal_extent + dx;
+        let [z_lo, z_hi] = self.surface.vertical_extent;
+        let range = |lo: f64, hi: f64, n: usize| -> core::ops::Range<usize> {
+            let a = (lo / dx).floor().max(0.0) as usize;
+            let b = ((hi / dx).ceil() as usize + 1).min(n);
+            a..b.max(a)
+        };
+        let cell_volume = dx * dx * dx;
+        let mut total = [0.0; 3];
+        for z in range(c[2] + z_lo - dx, c[2] + z_hi + dx, size[2]) {
+            for y in range(c[1] - reach, c[1] + reach, size[1]) {
+                for x in range(c[0] - reach, c[0] + reach, size[0]) {
+                    let r = [
+                        x as f64 * dx - c[0],
+                        y as f64 * dx - c[1],
+                        z as f64 * dx - c[2],
+                    ];
+                    let body = crate::geometry::rotate_z(r, -state.heading);
+                    let phi = (0.5 - self.surface.signed_distance(body) / dx).clamp(0.0, 1.0);
+                    if phi == 0.0 {
+                        continue;
+                    }
+                    let m = fluid.moments([x, y, z]);
+                    let w = phi * m.density * cell_volume;
+                    total[0] += w * m.velocity[0];
+                    total[1] += w * m.velocity[1];
+                    total[2] += w * (r[0] * m.velocity[1] - r[1] * m.velocity[0]);
+                }
+            }
+        }
+        total
+    }
+
+    /// The IB reaction `A - K q` the solver would return for the markers moving with `q`
+    /// (after [`Self::step`]'s sampling; for tests).
+    pub fn predicted_reaction<R: Real>(
+        &mut self,
+        fluid: &Fluid<R>,
+        state: &BodyState,
+        q: [f64; 3],
+    ) -> [f64; 3] {
+        let units = *fluid.units();
+        self.place(state);
+        self.sample(fluid);
+        let (k, a) = self.linear_response(state, units.dx, units.dt);
+        (a - k * Vector3::from(q)).into()
+    }
+
+    /// `(K, A)` of `F_IB(q) = A - K q` from the sampled markers.
+    fn linear_response(&self, state: &BodyState, dx: f64, dt: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        let c = state.position;
+        let mut k = Matrix3::zeros();
+        let mut a = Vector3::zeros();
+        for ((x, area), (rho, u)) in self
+            .markers
+            .positions
+            .iter()
+            .zip(&self.markers.areas)
+            .zip(&self.sampled)
+        {
+            let g = FORCING_GAIN * rho * area * dx / dt;
+            let (rx, ry) = (x[0] - c[0], x[1] - c[1]);
+            // B = [[1, 0, -ry], [0, 1, rx]]
+            let b = nalgebra::Matrix2x3::new(1.0, 0.0, -ry, 0.0, 1.0, rx);
+            k += g * b.transpose() * b;
+            a += g * b.transpose() * nalgebra::Vector2::new(u[0], u[1]);
+        }
+        (k, a)
+    }
+
+    /// Interpolates density and unforced velocity at the markers exactly as the solver's
+    /// immersed boundary does (Peskin 4-point kernel, periodic wrap, nodes outside dropped).
+    fn sample<R: Real>(&mut self, fluid: &Fluid<R>) {
+        let units = fluid.units();
+        let size = fluid.size();
+        let faces = fluid.config().faces;
+        self.node_cache.clear();
+        self.sampled.clear();
+        for x in &self.markers.positions {
+            let xl = x.map(|c| c / units.dx);
+            let base = xl.map(|c| c.floor() as i64 - 1);
+            let w: [[f64; 4]; 3] = core::array::from_fn(|a| {
+                core::array::from_fn(|j| peskin4((base[a] + j as i64) as f64 - xl[a]))
+            });
+            let (mut rho, mut u) = (0.0, [0.0; 3]);
+            for (dz, wz) in w[2].iter().enumerate() {
+                for (dy, wy) in w[1].iter().enumerate() {
+                    for (dx, wx) in w[0].iter().enumerate() {
+                        let weight = wx * wy * wz;
+                        let raw = [
+                            base[0] + dx as i64,
+                            base[1] + dy as i64,
+                            base[2] + dz as i64,
+                        ];
+                        let Some(cell) = resolve(raw, size, &faces) else {
+                            continue;
+                        };
+                        if weight == 0.0 || fluid.is_solid(cell) {
+                            continue;
+                        }
+                        let id = (cell[2] * size[1] + cell[1]) * size[0] + cell[0];
+                        let (r, v) = *self.node_cache.entry(id).or_insert_with(|| {
+                            let m = fluid.moments(cell);
+                            (m.density, m.velocity)
+                        });
+                        rho += weight * r;
+                        for i in 0..3 {
+                            u[i] += weight * v[i];
+                        }
+                    }
+                }
+            }
+            self.sampled.push((rho, u));
+        }
+    }
+}
+
+/// The solver's node rule: periodic axes wrap, others drop nodes outside the box.
+fn resolve(raw: [i64; 3], size: [usize; 3], faces: &[Boundary; 6]) -> Option<[usize; 3]> {
+    let mut cell = [0usize; 3];
+    for a in 0..3 {
+        let n = size[a] as i64;
+        cell[a] = if faces[2 * a] == Boundary::Periodic {
+            raw[a].rem_euclid(n) as usize
+        } else if (0..n).contains(&raw[a]) {
+            raw[a] as usize
+        } else {
+            return None;
+        };
+    }
+    Some(cell)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lbm::{Collision, FluidConfig, PhysicalParams, Units};
+
+    /// A closed box of still water, Δx = 0.05 m, TRT + LES.
+    fn still_box(size: [usize; 3], max_velocity: f64) -> Fluid<f32> {
+        let units = Units::new(PhysicalParams {
+            viscosity: 1e-6,
+            density: 1000.0,
+            dx: 0.05,
+            max_velocity,
+            max_lattice_velocity: 0.1,
+        })
+        .unwrap();
+        let mut fluid = Fluid::new(FluidConfig {
+            size,
+            units,
+            collision: Collision::trt_les(0.16),
+            faces: [Boundary::NoSlip; 6],
+            body_force: [0.0; 3],
+            mach_limit: 0.5,
+            sponge: None,
+        })
+        .unwrap();
+        fluid.initialise(|_| [0.0; 3]);
+        fluid
+    }
+
+    fn sphere_body(density_ratio: f64) -> RigidBody {
+        let surface = Surface::sphere(0.15, 0.05);
+        let mass = density_ratio * 1000.0 * surface.volume;
+        RigidBody::new(
+            surface,
+            Inertia {
+                mass,
+                yaw_inertia: 0.4 * mass * 0.0225,
+            },
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn the_predicted_reaction_is_what_the_solver_returns() {
+        let mut fluid = still_box([24, 16, 16], 0.3);
+        let mut body = sphere_body(0.82);
+        let mut state = BodyState {
+            position: [0.6, 0.4, 0.4],
+            ..Default::default()
+        };
+        for _ in 0..30 {
+            body.step(&mut fluid, &mut state, [0.5, -0.2, 0.01])
+                .unwrap();
+        }
+        let q = [0.05, 0.02, 0.3];
+        let predicted = body.predicted_reaction(&fluid, &state, q);
+        let held = BodyState {
+            velocity: q,
+            ..state
+        };
+        let actual = body.hold(&mut fluid, &held).unwrap();
+        for i in 0..3 {
+            assert!(
+                (predicted[i] - actual[i]).abs() < 1e-6 * actual[i].abs().max(1e-3),
+                "{i}: {} vs {}",
+                predicted[i],
+                actual[i]
+            );
+        }
+    }
+
+    /// Released from rest under a constant thrust at density ratios below and at one: the
+    /// speed rises smoothly (no step falls by more than 1 % of the speed — acoustic ripples
+    /// only; the unstable couplings flip sign from step to step), stays below the no-fluid bound `T t / m`, and the lighter body is the
+    /// faster one — at the slow (2.9 m/s) and the fast (11.5 m/s) lattice sound speed.
+    #[test]
+    fn light_bodies_accelerate_smoothly_under_thrust() {
+        for max_velocity in [0.5, 2.0] {
+            let mut finals = Vec::new();
+            for ratio in [0.5, 0.82, 1.0] {
+                let mut fluid = still_box([40, 20, 20], max_velocity);
+                let mut body = sphere_body(ratio);
+                let mass = body.inertia().mass;
+                let thrust = 0.5;
+                let mut state = BodyState {
+                    position: [0.5, 0.5, 0.5],
+                    ..Default::default()
+                };
+                let steps = (2.0 / fluid.units().dt).round() as usize;
+                let mut previous = 0.0;
+                for i in 0..steps {
+                    body.step(&mut fluid, &mut state, [thrust, 0.0, 0.0])
+                        .unwrap();
+                    let u = state.velocity[0];
+                    if i > 2 {
+                        assert!(
+                            u > 0.99 * previous,
+                            "ratio {ratio}: speed fell at step {i}: {previous} -> {u}"
+                        );
+                    }
+                    previous = u;
+                }
+                let t = fluid.time();
+                assert!(previous < thrust * t / mass, "{previous}");
+                // the Fibonacci markers are slightly chiral: a few % of sway, a slow spin
+                assert!(
+                    state.velocity[1].abs() < 0.05 * previous,
+                    "{:?}",
+                    state.velocity
+                );
+                finals.push(previous);
+            }
+            assert!(finals[0] > finals[1] && finals[1] > finals[2], "{finals:?}");
+        }
+    }
+}
