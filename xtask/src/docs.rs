@@ -91,3 +91,39 @@ pub fn index_html(description: &ModelDescription) -> String {
     html.push_str("</table>\n</body>\n</html>\n");
     html
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmi2::model::{Capabilities, DefaultExperiment, ModelInfo, Unit, Variable};
+
+    #[test]
+    fn page_lists_every_variable_with_escaped_text() {
+        let variables = vec![
+            Variable::real_input("tau_x", 0, "force <surge> & more", "N", 0.5),
+            Variable::real_output("x", 1, "position", "m"),
+            Variable::integer_parameter("seed", 0, "noise seed", 7),
+        ];
+        let info = ModelInfo {
+            model_name: "A & B".into(),
+            model_identifier: "a_b".into(),
+            description: "d".into(),
+            version: String::new(),
+            author: String::new(),
+            units: Unit::si_units_of(&variables).unwrap(),
+            log_categories: Vec::new(),
+            default_experiment: DefaultExperiment {
+                stop_time: Some(5.0),
+                ..DefaultExperiment::default()
+            },
+            capabilities: Capabilities::default(),
+            variables,
+        };
+        let html = index_html(&ModelDescription::from_model_info(&info).unwrap());
+        assert!(html.contains("<title>A &amp; B</title>"));
+        assert!(html.contains("<td><code>tau_x</code></td><td>0</td><td>input</td><td>continuous</td><td>Real</td><td>N</td><td>0.5</td><td>force &lt;surge&gt; &amp; more</td>"), "{html}");
+        assert!(html.contains("<td><code>seed</code></td><td>0</td><td>parameter</td><td>fixed</td><td>Integer</td><td></td><td>7</td>"));
+        assert_eq!(html.matches("<tr><td>").count(), 3);
+        assert!(html.contains("stop 5 s"));
+    }
+}
