@@ -542,3 +542,71 @@ fn unsupported_functions_report_why() {
     assert_eq!(instance.get_status(fmi2DoStepStatus), Status::Discard);
     assert_eq!(instance.get_status(42), Status::Error);
 }
+
+#[test]
+fn setup_experiment_checks_its_times() {
+    let (mut instance, recorder) = new_instance(false);
+    assert_eq!(
+        instance.setup_experiment(None, 5.0, Some(1.0)),
+        Status::Error
+    );
+    assert!(
+        recorder.last().contains("before startTime"),
+        "{}",
+        recorder.last()
+    );
+    let (mut instance, _) = new_instance(false);
+    assert_eq!(
+        instance.setup_experiment(Some(-1.0), 0.0, None),
+        Status::Error,
+        "tolerance must be > 0"
+    );
+    let (mut instance, _) = new_instance(false);
+    assert_eq!(instance.setup_experiment(None, 2.0, None), Status::Ok);
+    assert_eq!(instance.enter_initialization_mode(), Status::Ok);
+    assert_eq!(instance.exit_initialization_mode(), Status::Ok);
+    assert_eq!(instance.time(), 2.0, "stepping starts at startTime");
+    assert_eq!(instance.do_step(0.0, 0.1), Status::Error);
+    assert_eq!(
+        instance.setup_experiment(None, 0.0, None),
+        Status::Error,
+        "only before initialisation"
+    );
+}
+
+#[test]
+fn reset_keeps_the_log_settings_and_restores_start_values() {
+    let (mut instance, recorder) = initialised();
+    assert_eq!(instance.set_debug_logging(true, &["logEvents"]), Status::Ok);
+    assert_eq!(instance.set_real(&[VR_FORCE], &[8.0]), Status::Ok);
+    assert_eq!(instance.do_step(0.0, 0.1), Status::Ok);
+    assert_eq!(instance.reset(), Status::Ok);
+    assert_eq!(instance.enter_initialization_mode(), Status::Ok);
+    assert_eq!(instance.exit_initialization_mode(), Status::Ok);
+    assert_eq!(speed(&mut instance), 0.0);
+    let mut force = [f64::NAN];
+    assert_eq!(instance.get_real(&[VR_FORCE], &mut force), Status::Ok);
+    assert_eq!(force[0], 0.0, "start value again");
+    assert_eq!(instance.do_step(0.0, 0.1), Status::Ok);
+    assert_eq!(
+        recorder.count("logEvents"),
+        2,
+        "logEvents still enabled after reset"
+    );
+}
+
+#[test]
+fn a_state_saved_before_initialisation_returns_there() {
+    let (mut instance, _) = new_instance(false);
+    assert_eq!(instance.set_real(&[VR_MASS], &[3.0]), Status::Ok);
+    let saved = instance.save_state("fmi2GetFMUstate").unwrap();
+    assert_eq!(instance.enter_initialization_mode(), Status::Ok);
+    assert_eq!(instance.exit_initialization_mode(), Status::Ok);
+    assert_eq!(instance.load_state("fmi2SetFMUstate", &saved), Status::Ok);
+    assert_eq!(instance.phase(), Phase::Instantiated);
+    assert_eq!(
+        instance.set_real(&[VR_MASS], &[4.0]),
+        Status::Ok,
+        "parameters are settable again"
+    );
+}
