@@ -18,13 +18,13 @@ use fmi2::abi::{
     fmi2Integer, fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, fmi2True, fmi2Type,
     fmi2ValueReference,
 };
-use fmi2::model::{Registration, LOG_STATUS_WARNING};
+use fmi2::model::{Registration, LOG_STATUS_ERROR, LOG_STATUS_WARNING};
 use fmi2::resource::resource_directory;
 use fmi2::{EnvironmentLogger, Instance, InstantiateRequest, Status};
 
 use crate::guard::{
-    array, array_mut, check, library_resources, text, with_component, CallbackLogger, Component,
-    FmuState,
+    array, array_mut, check, library_resources, panic_message, text, with_component,
+    CallbackLogger, Component, FmuState,
 };
 
 extern "Rust" {
@@ -103,16 +103,18 @@ pub unsafe extern "C" fn fmi2Instantiate(
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
     let _ = visible;
+    // SAFETY: NULL or a valid struct (documented contract); it is copied right away.
+    let Some(callbacks) = (unsafe { functions.as_ref() }).copied() else {
+        return ptr::null_mut();
+    };
+    let logger = callbacks.logger.is_some().then_some(CallbackLogger {
+        logger: callbacks.logger,
+        environment: callbacks.componentEnvironment,
+    });
+    // SAFETY: NULL or NUL-terminated strings, valid during this call (module contract).
+    let name = unsafe { text(instanceName, "instanceName") };
     let outcome = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: NULL or a valid struct (documented contract); it is copied right away.
-        let callbacks = unsafe { functions.as_ref() }.copied()?;
-        let logger = callbacks.logger.is_some().then_some(CallbackLogger {
-            logger: callbacks.logger,
-            environment: callbacks.componentEnvironment,
-        });
         let logging_on = loggingOn != fmi2False;
-        // SAFETY: NULL or NUL-terminated strings, valid during this call (module contract).
-        let name = unsafe { text(instanceName, "instanceName") };
         let report = |status: Status, message: &str| {
             if let Some(logger) = &logger {
                 let instance_name = name.as_ref().ok().copied().flatten().unwrap_or("");
@@ -122,7 +124,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
                     if status == Status::Warning {
                         LOG_STATUS_WARNING
                     } else {
-                        fmi2::model::LOG_STATUS_ERROR
+                        LOG_STATUS_ERROR
                     },
                     &format!("fmi2Instantiate: {message}"),
                 );
@@ -194,7 +196,20 @@ pub unsafe extern "C" fn fmi2Instantiate(
     }));
     match outcome {
         Ok(Some(component)) => component,
-        Ok(None) | Err(_) => ptr::null_mut(),
+        Ok(None) => ptr::null_mut(),
+        Err(payload) => {
+            if let Some(logger) = logger {
+                let instance_name = name.ok().flatten().unwrap_or("");
+                let message = format!(
+                    "fmi2Instantiate: internal error (panic): {}",
+                    panic_message(payload.as_ref())
+                );
+                let _ = catch_unwind(AssertUnwindSafe(|| {
+                    logger.log(instance_name, Status::Error, LOG_STATUS_ERROR, &message)
+                }));
+            }
+            ptr::null_mut()
+        }
     }
 }
 

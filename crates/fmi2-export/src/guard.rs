@@ -23,6 +23,7 @@ pub(crate) struct Component {
 }
 
 /// The environment's logger callback (non-NULL) with its environment pointer.
+#[derive(Clone, Copy)]
 pub(crate) struct CallbackLogger {
     pub(crate) logger: fmi2CallbackLogger,
     pub(crate) environment: fmi2ComponentEnvironment,
@@ -55,7 +56,7 @@ impl EnvironmentLogger for CallbackLogger {
 }
 
 /// The text of a panic payload.
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()
         .map(|s| (*s).to_owned())

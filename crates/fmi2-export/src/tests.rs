@@ -124,6 +124,7 @@ impl FmuDefinition for DragFmu {
     }
 
     fn instantiate(context: &InstantiateContext) -> Result<Box<dyn FmuModel>, ModelError> {
+        assert!(context.instance_name != "panic", "cannot start");
         let resources = context
             .resources
             .as_ref()
@@ -381,6 +382,13 @@ fn instantiate_refuses_null_and_foreign_arguments() {
             0
         )
         .is_null());
+        // a model that panics while starting gives NULL and a message, not an abort
+        assert!(host.instantiate_at("panic", None).is_null());
+        assert!(
+            host.last().2.contains("panic") && host.last().2.contains("cannot start"),
+            "{:?}",
+            host.last()
+        );
         // a NULL location falls back to the library's own resources (none next to a test binary)
         let c = host.instantiate_at("x", None);
         assert!(!c.is_null());
