@@ -6,8 +6,9 @@
 //!    sample, and gives the unexplained force `F̂` (body frame);
 //! 2. AMPC modes: `F̂` → equivalent current `ĉ` ([`crate::adaptation`]); the observer's
 //!    estimate is shifted by the change of the model, so model + estimate stay consistent;
-//! 3. the prediction model is the still-water one (`ĉ = 0`) or the adapted one, plus `F̂` as a
-//!    known force in the compensating modes. Compensating inside the model (rather than
+//! 3. the prediction model is the still-water one (`ĉ = 0`) or the adapted one, plus `F̂`
+//!    (low-passed, see [`ControllerConfig::compensation_filter_time`]) as a known force over
+//!    the horizon in the compensating modes. Compensating inside the model (rather than
 //!    subtracting `F̂` from the MPC's output) keeps the final command within Eq. 29-30;
 //! 4. the horizon `t_k … t_k + Np·T` of the reference is linearised, the QP solved; on
 //!    failure the rest of the last plan is followed. The command is then clipped to the
@@ -86,6 +87,8 @@ pub struct ControllerState {
     plan: Vec<Vector3<f64>>,
     /// Adapted current, inertial frame.
     current: Vector2<f64>,
+    /// Low-passed unexplained force used as compensation, inertial frame.
+    compensation: Vector3<f64>,
     external: ExternalReference,
     output: Option<ControlOutput>,
 }
@@ -131,6 +134,7 @@ impl Controller {
                 tau: Vector3::zeros(),
                 plan: vec![Vector3::zeros(); config.horizon_c],
                 current: Vector2::zeros(),
+                compensation: Vector3::zeros(),
                 external: ExternalReference::default(),
                 output: None,
             },
@@ -277,8 +281,12 @@ impl Controller {
                 .eso
                 .shift_unknown_acceleration(rotation * change.component_div(&inertia));
             unexplained += change;
+            self.state.compensation += rotation * change;
             model_damping = adapted;
         }
+        let gain = self.config.sample_time
+            / (self.config.compensation_filter_time + self.config.sample_time);
+        self.state.compensation += (rotation * unexplained - self.state.compensation) * gain;
 
         // 3. Prediction model.
         let current = if self.mode.adapts() {
@@ -287,7 +295,7 @@ impl Controller {
             Vector2::zeros()
         };
         let force = if self.mode.compensates() {
-            rotation * unexplained
+            self.state.compensation
         } else {
             Vector3::zeros()
         };

@@ -13,7 +13,7 @@
 //! | [`mpc`] | Eq. 25-30: the condensed QP over increments, soft speed bound, Clarabel |
 //! | [`eso`] | Eq. 31-36: third-order linear ESO per axis, exact discretisation |
 //! | [`adaptation`] | disturbance → equivalent current → table coefficients → `A_t` |
-//! | [`reference`] | the rectangle, the line, the external reference |
+//! | [`mod@reference`] | the rectangle, the line, the external reference |
 //! | [`controller`] | one sample of the four modes |
 //!
 //! Frames and units: pose `η = [x, y, ψ]` inertial, velocity `ν = [u, v, r]` and command
@@ -35,6 +35,27 @@
 //! - [`Mode::Ampc`]: the current speed inferred from `F̂` (the adaptation), which moves the
 //!   damping to the relative velocity and its coefficients to the relative cross speed;
 //! - [`Mode::AmpcEso`]: the adapted model plus the force the adapted model still misses.
+//!
+//! # What the tests measure (`cargo test --release -p aquafmu-control`)
+//!
+//! - Still water, no noise, plain MPC on an external ramp (0.1 m/s along X, along Y, and
+//!   (0.2, -0.15) m/s): largest error over 50-60 s below 1 mm.
+//! - ESO, ω = 3 rad/s, T = 0.1 s, constant 1.5 N on a free body: within 5 % from 2.2 s on
+//!   (continuous theory 6.30/ω = 2.10 s).
+//! - Adaptation: a known current (0.2, 0.2) m/s is recovered to 1e-10 m/s from the damping it
+//!   causes, with the table's coefficients at the true cross speeds; in the line02 loop the
+//!   estimate ends within 0.01 m/s of (0, 0.2).
+//! - Closed loop with the surrogate plant (`robot::surrogate::Plant`), noise 2 cm / 0.01 rad /
+//!   0.01 m/s, seed 7, mean absolute error X / Y:
+//!
+//! | scenario | MPC | MPC+ESO | MPC+adaptation | MPC+ESO+adaptation |
+//! | --- | --- | --- | --- | --- |
+//! | rect02 | 0.089 / 0.093 m | 0.012 / 0.013 m | 0.013 / 0.013 m | 0.013 / 0.013 m |
+//! | line02 | 0.009 / 0.030 m | 0.006 / 0.006 m | 0.006 / 0.008 m | 0.006 / 0.007 m |
+//!
+//!   All three current-aware modes cut the plain MPC's error by a factor 4-8; between them the
+//!   differences are within the noise floor (this clean plant has no vision latency or thruster
+//!   dynamics, so the paper's finer ordering does not show; see `shared/paper/NOTES.md`).
 #![forbid(unsafe_code)]
 
 pub mod adaptation;

@@ -358,8 +358,7 @@ impl Mpc {
         let (np, nc) = (self.np, self.nc);
         let scaled_input = self.input_matrix * nalgebra::Matrix3::from_diagonal(&self.scale);
         let mut x = *error;
-        for j in 0..np {
-            let step = &steps[j];
+        for (j, step) in steps.iter().take(np).enumerate() {
             x = step.transition * x - self.input_matrix * step.tau_ref + step.defect;
             self.free[j] = x;
             let applied = j.min(nc - 1);

@@ -178,6 +178,11 @@ pub struct ControllerConfig {
     /// constant, so the adaptation may be slower than the observer (which it must not fight),
     /// and the noise of the inverted damping law is averaged over 20 samples.
     pub current_filter_time: f64,
+    /// Time constant of the low-pass on the compensation force, s. 1 s: the paper filters its
+    /// compensation too (Fig. 17); with 2 cm position noise it cuts the noise the compensation
+    /// feeds into the command (rect02, MPC+ESO, 3 seeds: MAE 13.4 → 12.2 mm) for a slower
+    /// reaction without noise (5.9 → 6.7 mm). The current is constant, so little is lost.
+    pub compensation_filter_time: f64,
 }
 
 impl Default for ControllerConfig {
@@ -191,6 +196,7 @@ impl Default for ControllerConfig {
             speed_limit: 0.3,
             eso_bandwidth: 3.0,
             current_filter_time: 2.0,
+            compensation_filter_time: 1.0,
         }
     }
 }
@@ -205,6 +211,7 @@ impl ControllerConfig {
         positive("increment_max", self.increment_max)?;
         positive("speed_limit", self.speed_limit)?;
         non_negative("current_filter_time", self.current_filter_time)?;
+        non_negative("compensation_filter_time", self.compensation_filter_time)?;
         let w = &self.weights;
         for (name, value) in [
             ("weights.position", w.position),

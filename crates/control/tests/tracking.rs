@@ -124,7 +124,8 @@ fn ampc_eso_beats_mpc_under_the_papers_currents() {
     ] {
         let mpc = run_scenario(Mode::Mpc, trajectory, current, paper_noise(), 7).mae;
         let ampc_eso = run_scenario(Mode::AmpcEso, trajectory, current, paper_noise(), 7).mae;
-        // Measured: rect02 0.100/0.101 m vs 0.015/0.014 m; line02 0.009/0.031 m vs 0.006/0.007 m.
+        // Measured (seed 7): rect02 mpc 0.089/0.093 m, ampc_eso 0.013/0.013 m;
+        // line02 mpc 0.009/0.030 m, ampc_eso 0.006/0.007 m.
         assert!(
             ampc_eso.x < mpc.x && ampc_eso.y < 0.5 * mpc.y,
             "{trajectory:?}: mpc {mpc} ampc_eso {ampc_eso}"
@@ -156,7 +157,7 @@ fn a_restored_state_continues_bit_identically() {
     .unwrap();
     plant.set_current(Vector2::new(0.1, 0.1));
     let mut original = make();
-    let mut step = |c: &mut Controller, plant: &mut Plant, k: usize| {
+    let step = |c: &mut Controller, plant: &mut Plant, k: usize| {
         let m = plant.state().measurement;
         let out = c.step(
             k as f64 * 0.1,
