@@ -40,6 +40,10 @@ pub enum Case {
     Cylinder(BodyArgs),
     /// Flow past a sphere.
     Sphere(BodyArgs),
+    /// Hydrodynamic identification of the robot (paper Sec. 3): towed runs, fits, damping table.
+    Characterize(crate::characterize::CharacterizeArgs),
+    /// Steady speed under a constant surge thrust (paper Sec. 4.1, Fig. 11).
+    Thrust(crate::characterize::ThrustArgs),
 }
 
 /// Collision operator choice on the command line.
@@ -112,6 +116,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Case::Poiseuille => poiseuille(args.json),
         Case::Cylinder(b) => body_case(Shape::Cylinder, &b, args.json),
         Case::Sphere(b) => body_case(Shape::Sphere, &b, args.json),
+        Case::Characterize(c) => crate::characterize::characterize(&c, args.json),
+        Case::Thrust(t) => crate::characterize::thrust(&t, args.json),
     }
 }
 

@@ -6,6 +6,7 @@
 
 mod bench;
 mod cfd;
+mod characterize;
 mod experiment;
 mod master;
 mod run;

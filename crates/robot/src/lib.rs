@@ -20,6 +20,7 @@ pub mod allocation;
 pub mod body;
 pub mod damping;
 pub mod geometry;
+pub mod lbm_plant;
 pub mod rigid_body;
 pub mod surrogate;
 

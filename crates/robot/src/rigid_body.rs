@@ -78,7 +78,7 @@ pub struct Inertia {
 
 /// Pose and velocity in the fluid frame (positions in the lattice's coordinates, node
 /// `(i, j, k)` at `(i, j, k) Δx`).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BodyState {
     /// Position of the body origin `[x, y, z]`, m (z is held).
     pub position: [f64; 3],

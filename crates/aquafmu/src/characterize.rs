@@ -1,0 +1,19 @@
+//! `aquafmu cfd characterize` and `aquafmu cfd thrust`: the paper's Sec. 3 hydrodynamic
+//! identification and Sec. 4.1 thrust-velocity runs on the IB-LBM robot.
+//!
+//! `characterize` tows the robot (a [`robot::lbm_plant::Tunnel`] run per point) at the surge
+//! speeds, deflection angles and sway disturbances asked for, appends every finished point to
+//! `runs.csv` (a rerun skips the points already there, so an interrupted sweep resumes), fits
+//! `F = a·u + b·u²` by least squares with R², writes the damping table (schema of
+//! `robot::damping`) from the mean of the 0° and 45° forces as the paper does, a resolution
+//! study of `b`, and the PNG plots of Fig. 5-8.
+//!
+//! `thrust --force F` releases the robot from rest under a constant surge thrust in a channel
+//! and reports the steady speed next to the surrogate's (from a damping table).
+
+mod plots;
+mod sweep;
+mod thrust;
+
+pub use sweep::{characterize, CharacterizeArgs};
+pub use thrust::{thrust, ThrustArgs};

@@ -1,0 +1,244 @@
+//! PNG plots in the manner of the paper's Fig. 5-8.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::sweep::{fit, CharacterizeArgs, PlotPoint};
+
+const SIZE: (u32, u32) = (900, 600);
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+/// One curve: label, points `(x, y)`, and optionally a fitted `a x + b x²` to draw.
+type Curve = (String, Vec<(f64, f64)>, Option<(f64, f64)>);
+
+fn chart(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    curves: &[Curve],
+) -> anyhow::Result<()> {
+    let all: Vec<(f64, f64)> = curves.iter().flat_map(|c| c.1.iter().copied()).collect();
+    if all.is_empty() {
+        return Ok(());
+    }
+    let (x0, x1) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+    let (y0, y1) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    let pad_x = 0.05 * (x1 - x0).max(1e-6);
+    let pad_y = 0.08 * (y1 - y0).max(1e-6);
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(
+            (x0.min(0.0) - pad_x)..(x1 + pad_x),
+            (y0.min(0.0) - pad_y)..(y1 + pad_y),
+        )?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .draw()?;
+    for (i, (label, pts, fitted)) in curves.iter().enumerate() {
+        let colour = COLOURS[i % COLOURS.len()];
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))?
+            .label(label.as_str())
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
+        if let Some((a, b)) = fitted {
+            let n = 50;
+            let line = (0..=n).map(|k| {
+                let x = x1 * k as f64 / n as f64;
+                (x, a * x + b * x * x)
+            });
+            chart.draw_series(LineSeries::new(line, colour.stroke_width(1)))?;
+        } else {
+            chart.draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(1)))?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+fn series(points: &[PlotPoint], dx: f64, angle: f64, sway: f64) -> Vec<(f64, f64)> {
+    let mut v: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| {
+            (p.0 - dx).abs() < 1e-9 && (p.1 - angle).abs() < 1e-9 && (p.3 - sway).abs() < 1e-9
+        })
+        .map(|p| (p.2, p.4))
+        .collect();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    v
+}
+
+fn with_fit(label: String, pts: Vec<(f64, f64)>) -> Curve {
+    let f = (pts.len() >= 3).then(|| {
+        let f = fit(&pts);
+        (f.a, f.b)
+    });
+    (label, pts, f)
+}
+
+/// Writes fig5a/5b/6a/7/8 and the resolution plot into `out`.
+pub fn all(out: &Path, args: &CharacterizeArgs, points: &[PlotPoint]) -> anyhow::Result<()> {
+    let dx = args.dx;
+    // Fig. 5a: damping vs surge speed per deflection angle
+    let curves: Vec<Curve> = args
+        .angles
+        .iter()
+        .map(|&a| with_fit(format!("{a} deg"), series(points, dx, a, 0.0)))
+        .collect();
+    chart(
+        &out.join("fig5a_damping_vs_speed.png"),
+        &format!("Surge damping, still water (IB-LBM, dx = {dx} m)"),
+        "surge speed u (m/s)",
+        "damping force (N)",
+        &curves,
+    )?;
+    // Fig. 5b: damping vs deflection angle per speed
+    let curves: Vec<Curve> = args
+        .speeds
+        .iter()
+        .map(|&u| {
+            let mut pts: Vec<(f64, f64)> = args
+                .angles
+                .iter()
+                .filter_map(|&a| {
+                    series(points, dx, a, 0.0)
+                        .into_iter()
+                        .find(|p| (p.0 - u).abs() < 1e-9)
+                        .map(|p| (a, p.1))
+                })
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            (format!("u = {u} m/s"), pts, None)
+        })
+        .collect();
+    chart(
+        &out.join("fig5b_damping_vs_angle.png"),
+        "Surge damping vs deflection angle, still water",
+        "deflection angle (deg)",
+        "damping force (N)",
+        &curves,
+    )?;
+    // Fig. 6a: damping vs surge speed per sway disturbance (mean of 0 and 45 deg)
+    let mean = |v: f64| -> Vec<(f64, f64)> {
+        let a = series(points, dx, 0.0, v);
+        let b = series(points, dx, 45.0, v);
+        a.iter()
+            .filter_map(|&(u, f)| {
+                b.iter()
+                    .find(|q| (q.0 - u).abs() < 1e-9)
+                    .map(|q| (u, 0.5 * (f + q.1)))
+            })
+            .collect()
+    };
+    let disturbances: Vec<f64> = std::iter::once(0.0)
+        .chain(args.disturbances.iter().copied())
+        .collect();
+    let curves: Vec<Curve> = disturbances
+        .iter()
+        .map(|&v| with_fit(format!("sway {v} m/s"), mean(v)))
+        .collect();
+    chart(
+        &out.join("fig6a_damping_vs_speed_disturbed.png"),
+        "Surge damping under sway disturbance (mean of 0 and 45 deg)",
+        "surge speed u (m/s)",
+        "damping force (N)",
+        &curves,
+    )?;
+    // Fig. 7: damping vs disturbance per surge speed
+    let curves: Vec<Curve> = args
+        .speeds
+        .iter()
+        .map(|&u| {
+            let pts: Vec<(f64, f64)> = disturbances
+                .iter()
+                .filter_map(|&v| {
+                    mean(v)
+                        .into_iter()
+                        .find(|p| (p.0 - u).abs() < 1e-9)
+                        .map(|p| (v, p.1))
+                })
+                .collect();
+            (format!("u = {u} m/s"), pts, None)
+        })
+        .collect();
+    chart(
+        &out.join("fig7_damping_vs_disturbance.png"),
+        "Surge damping vs sway disturbance",
+        "sway disturbance (m/s)",
+        "damping force (N)",
+        &curves,
+    )?;
+    // Fig. 8: coefficients vs disturbance
+    let coeffs: Vec<(f64, f64, f64)> = disturbances
+        .iter()
+        .filter_map(|&v| {
+            let m = mean(v);
+            (m.len() >= 3).then(|| {
+                let f = fit(&m);
+                (v, f.a, f.b)
+            })
+        })
+        .collect();
+    let curves: Vec<Curve> = vec![
+        (
+            "a (N s/m)".into(),
+            coeffs.iter().map(|c| (c.0, c.1)).collect(),
+            None,
+        ),
+        (
+            "b (N s2/m2)".into(),
+            coeffs.iter().map(|c| (c.0, c.2)).collect(),
+            None,
+        ),
+    ];
+    chart(
+        &out.join("fig8_coefficients_vs_disturbance.png"),
+        "Damping coefficients vs sway disturbance",
+        "sway disturbance (m/s)",
+        "coefficient",
+        &curves,
+    )?;
+    // Resolution study
+    let curves: Vec<Curve> = args
+        .resolution
+        .iter()
+        .map(|&d| with_fit(format!("dx = {d} m"), series(points, d, 0.0, 0.0)))
+        .collect();
+    chart(
+        &out.join("resolution_study.png"),
+        "Resolution study: still water, 0 deg",
+        "surge speed u (m/s)",
+        "damping force (N)",
+        &curves,
+    )?;
+    Ok(())
+}

@@ -1,0 +1,189 @@
+//! `aquafmu cfd thrust --force F`: the thrust-velocity runs of the paper's Sec. 4.1 / Fig. 11.
+
+use std::fs;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use nalgebra::Vector3;
+use plotters::prelude::*;
+use robot::damping::{damping_force, DampingTable};
+use robot::lbm_plant::{LbmPlant, LbmPlantConfig};
+use robot::surrogate::{Plant, PlantConfig};
+use serde::Serialize;
+
+/// Options of `aquafmu cfd thrust`.
+#[derive(clap::Args, Clone)]
+pub struct ThrustArgs {
+    /// Constant surge thrust, N.
+    #[arg(long)]
+    pub force: f64,
+    /// Lattice spacing, m.
+    #[arg(long, default_value_t = 0.04)]
+    pub dx: f64,
+    /// Simulated time, s (the steady speed is the mean over the last quarter).
+    #[arg(long, default_value_t = 20.0)]
+    pub duration: f64,
+    /// Damping table for the surrogate comparison.
+    #[arg(long, default_value = "results/characterize/damping_table.json")]
+    pub table: PathBuf,
+    /// Output directory for the time series (CSV) and the plot.
+    #[arg(long, default_value = "results/characterize/thrust")]
+    pub out: PathBuf,
+}
+
+#[derive(Serialize)]
+struct ThrustReport {
+    case: &'static str,
+    force: f64,
+    dx: f64,
+    cells: usize,
+    steady_speed_lbm: f64,
+    steady_speed_surrogate: f64,
+    relative_difference: f64,
+    table: String,
+    wall_seconds: f64,
+}
+
+/// The speed at which `a u + b u|u|` balances `force`.
+fn terminal_speed(a: f64, b: f64, force: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 10.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if damping_force(a, b, mid) < force {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Runs `aquafmu cfd thrust`.
+pub fn thrust(args: &ThrustArgs, json: bool) -> anyhow::Result<()> {
+    let text = fs::read_to_string(&args.table)
+        .with_context(|| format!("reading the damping table {}", args.table.display()))?;
+    let table = DampingTable::from_json(&text)?;
+    let config = LbmPlantConfig::channel(args.dx);
+    let cells = config.cells().iter().product();
+    let mut plant = LbmPlant::new(config, 0.0)?;
+    let command = Vector3::new(args.force, 0.0, 0.0);
+    plant.set_command(command);
+    let mut surrogate = Plant::new(
+        PlantConfig {
+            damping: table.clone(),
+            ..PlantConfig::default()
+        },
+        0.0,
+    )?;
+    surrogate.set_command(command);
+    let h = 0.05;
+    let n = (args.duration / h).round() as usize;
+    let start = Instant::now();
+    let mut rows = Vec::with_capacity(n);
+    for k in 0..n {
+        plant
+            .advance(h)
+            .with_context(|| format!("IB-LBM pool run at t = {:.2} s", k as f64 * h))?;
+        surrogate.advance(h)?;
+        rows.push((
+            (k + 1) as f64 * h,
+            plant.nu().x,
+            surrogate.state().nu.x,
+            plant.hydro_force().x,
+            plant.eta().x,
+        ));
+    }
+    let wall_seconds = start.elapsed().as_secs_f64();
+    let tail = &rows[rows.len() * 3 / 4..];
+    let steady = tail.iter().map(|r| r.1).sum::<f64>() / tail.len() as f64;
+    let (a, b) = table.surge_at(0.0);
+    let steady_surrogate = terminal_speed(a, b, plant.allocation().delivered.x);
+    fs::create_dir_all(&args.out)?;
+    let stem = format!("thrust_{:.2}N", args.force);
+    let mut writer = csv::Writer::from_path(args.out.join(format!("{stem}.csv")))?;
+    writer.write_record(["t_s", "u_lbm", "u_surrogate", "f_hydro_x_lbm", "x_lbm"])?;
+    for r in &rows {
+        writer.write_record([r.0, r.1, r.2, r.3, r.4].map(|v| v.to_string()))?;
+    }
+    writer.flush()?;
+    plot(
+        &args.out.join(format!("fig11_{stem}.png")),
+        args.force,
+        &rows,
+    )?;
+    let report = ThrustReport {
+        case: "thrust",
+        force: args.force,
+        dx: args.dx,
+        cells,
+        steady_speed_lbm: steady,
+        steady_speed_surrogate: steady_surrogate,
+        relative_difference: steady_surrogate / steady - 1.0,
+        table: table.source.clone(),
+        wall_seconds,
+    };
+    if json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        println!(
+            "thrust {:.2} N, dx {} m, channel 6 x 1.4 x 1 m: steady speed IB-LBM {:.4} m/s, surrogate {:.4} m/s ({:+.1} %), {:.0} s wall",
+            args.force,
+            args.dx,
+            steady,
+            steady_surrogate,
+            100.0 * report.relative_difference,
+            wall_seconds
+        );
+    }
+    Ok(())
+}
+
+fn plot(
+    path: &std::path::Path,
+    force: f64,
+    rows: &[(f64, f64, f64, f64, f64)],
+) -> anyhow::Result<()> {
+    let t_max = rows.last().map_or(1.0, |r| r.0);
+    let u_max = rows.iter().map(|r| r.1.max(r.2)).fold(0.0, f64::max) * 1.15 + 1e-3;
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Speed under a constant thrust of {force:.2} N"),
+            ("sans-serif", 22),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t_max, 0.0..u_max)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc("surge speed (m/s)")
+        .draw()?;
+    let blue = RGBColor(31, 119, 180);
+    let orange = RGBColor(255, 127, 14);
+    chart
+        .draw_series(LineSeries::new(
+            rows.iter().map(|r| (r.0, r.1)),
+            blue.stroke_width(2),
+        ))?
+        .label("IB-LBM plant (channel)")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(
+            rows.iter().map(|r| (r.0, r.2)),
+            orange.stroke_width(2),
+        ))?
+        .label("surrogate (identified table)")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], orange.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
