@@ -819,6 +819,22 @@ mod tests {
         );
     }
 
+    proptest::proptest! {
+        #[test]
+        fn any_start_value_survives_write_and_read(real in proptest::num::f64::NORMAL | proptest::num::f64::SUBNORMAL | proptest::num::f64::ZERO, integer: i32, flag: bool, text in "[ -~\u{e9}\u{3c0}]{0,20}") {
+            let mut info = table();
+            info.variables[0] = Variable::real_parameter("mass", 1, "body mass", "kg", real);
+            info.variables[5] = Variable::integer_parameter("seed", 1, "noise seed", integer);
+            info.variables[6] = Variable::boolean_parameter("saturated", 1, "flag", flag);
+            info.variables[7] = Variable::string_parameter("label", 1, "text", &text);
+            let description = ModelDescription::from_model_info(&info).unwrap();
+            let read = ModelDescription::from_xml(&description.to_xml()).unwrap();
+            let ScalarKind::Real(mass) = &read.variable("mass").unwrap().kind else { panic!("mass is Real") };
+            proptest::prop_assert_eq!(mass.start.map(f64::to_bits), Some(real.to_bits()));
+            proptest::prop_assert_eq!(read, description);
+        }
+    }
+
     #[test]
     fn elements_come_in_the_standards_order() {
         let xml = ModelDescription::from_model_info(&table())
