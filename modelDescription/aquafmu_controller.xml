@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="aquafmu_controller" guid="{f565dc92-5c69-2422-1613-1ece4fe293af}" description="Current-resisting MPC of the spherical underwater robot ASR-V (Clarabel QP), with an extended state observer and adaptation of the damping model to the observed current." author="aquafmu" version="0.1.0" generationTool="aquafmu-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="aquafmu_controller" guid="{15c2817f-8244-87ba-9587-4745307130f6}" description="Current-resisting MPC of the spherical underwater robot ASR-V (Clarabel QP), with an extended state observer and adaptation of the damping model to the observed current." author="aquafmu" version="0.1.0" generationTool="aquafmu-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="aquafmu_controller" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -71,13 +71,13 @@
     <ScalarVariable name="tau_n" valueReference="12" description="Commanded yaw moment (held between samples)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="x_ref" valueReference="13" description="Reference X in use at the last sample" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_ref" valueReference="13" description="Reference X at the current communication point" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="y_ref" valueReference="14" description="Reference Y in use at the last sample" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="y_ref" valueReference="14" description="Reference Y at the current communication point" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="psi_ref" valueReference="15" description="Reference heading in use at the last sample" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="psi_ref" valueReference="15" description="Reference heading at the current communication point" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
     <ScalarVariable name="dist_x" valueReference="16" description="Observed disturbance force (ESO) relative to the still-water model, surge, body frame" causality="output" variability="continuous" initial="calculated">

@@ -4,6 +4,11 @@
 //! refuses inconsistent values such as `horizon_c > horizon_p`). Until the first sample the
 //! outputs are: zero command, the reference at the start time, zero disturbance and current,
 //! the still-water surge coefficients, `qp_status = -1`.
+//!
+//! `x_ref`, `y_ref`, `psi_ref` are the reference at the current communication point (for the
+//! external source: its extrapolation from the last samples), so that `x - x_ref` in a
+//! recording is the tracking error at the recorded time; the other outputs are those of the
+//! last sample.
 
 use control::{
     ControlOutput, Controller, ControllerConfig, ControllerState, Measurement, Mode,
@@ -62,6 +67,7 @@ struct SavedState {
     parameters: Parameters,
     inputs: [f64; 9],
     start_time: f64,
+    time: f64,
     running: Option<(ControllerState, u64)>,
 }
 
@@ -73,6 +79,8 @@ pub struct ControllerModel {
     /// `x_meas … r_meas, x_ref_in, y_ref_in, psi_ref_in`.
     inputs: [f64; 9],
     start_time: f64,
+    /// The current communication point.
+    time: f64,
     running: Option<Running>,
 }
 
@@ -103,6 +111,7 @@ impl ControllerModel {
             },
             inputs: [0.0; 9],
             start_time: 0.0,
+            time: 0.0,
             running: None,
         }
     }
@@ -144,9 +153,11 @@ impl FmuModel for ControllerModel {
         Ok(match vr {
             vr::X_MEAS..=vr::PSI_REF_IN => self.inputs[vr as usize],
             vr::TAU_X..=vr::TAU_N => out.map_or(0.0, |o| o.tau[(vr - vr::TAU_X) as usize]),
-            vr::X_REF..=vr::PSI_REF => match out {
-                Some(o) => o.reference[(vr - vr::X_REF) as usize],
-                None => self.initial_reference()[(vr - vr::X_REF) as usize],
+            vr::X_REF..=vr::PSI_REF => match &self.running {
+                Some(r) if r.next_sample > 0 => {
+                    r.controller.reference_at(self.time).eta[(vr - vr::X_REF) as usize]
+                }
+                _ => self.initial_reference()[(vr - vr::X_REF) as usize],
             },
             vr::DIST_X..=vr::DIST_N => {
                 out.map_or(0.0, |o| o.disturbance[(vr - vr::DIST_X) as usize])
@@ -213,6 +224,7 @@ impl FmuModel for ControllerModel {
         _tolerance: Option<f64>,
     ) -> Result<(), ModelError> {
         self.start_time = start_time;
+        self.time = start_time;
         Ok(())
     }
 
@@ -280,6 +292,7 @@ impl FmuModel for ControllerModel {
                 );
             }
         }
+        self.time = time + step;
         Ok(())
     }
 
@@ -289,6 +302,7 @@ impl FmuModel for ControllerModel {
             parameters: self.parameters,
             inputs: self.inputs,
             start_time: self.start_time,
+            time: self.time,
             running: self
                 .running
                 .as_ref()
@@ -312,6 +326,7 @@ impl FmuModel for ControllerModel {
             parameters: saved.parameters,
             inputs: saved.inputs,
             start_time: saved.start_time,
+            time: saved.time,
             running: None,
         };
         if let Some((state, next_sample)) = saved.running {

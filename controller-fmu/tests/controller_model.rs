@@ -148,8 +148,10 @@ fn closed_loop_with_the_plant_follows_the_line_against_a_cross_current() {
         let tau = command(&c);
         plant.set_command(tau.into());
         plant.advance(0.1).unwrap();
+        let reference = control::Trajectory::Line.sample(t + 0.1).eta;
+        // The reference output belongs to the communication point the step ended at.
+        assert_eq!(c.get_real(vr::X_REF).unwrap(), reference.x);
         if t >= 10.0 {
-            let reference = control::Trajectory::Line.sample(t + 0.1).eta;
             worst = worst.max((plant.state().eta - reference).xy().norm());
         }
     }
