@@ -121,8 +121,9 @@ def closed_loop(controller, plant_fmu, open_slave, mode, seconds=50.0):
         c.setReal(cv, p.getReal(pv))
         c.doStep(t, h)
         p.setReal(tau_p, c.getReal(tau_c))
-        errors.append(np.abs(np.array(p.getReal(truth)) - np.array(c.getReal(ref))))
         p.doStep(t, h)
+        # Both at t + h: x_ref is the reference at the communication point.
+        errors.append(np.abs(np.array(p.getReal(truth)) - np.array(c.getReal(ref))))
     return np.mean(errors, axis=0), c
 
 
