@@ -11,6 +11,8 @@ use super::Scenario;
 use crate::master::Recording;
 
 const SIZE: (u32, u32) = (1200, 900);
+/// One line of a panel: label, colour, values over time.
+type Series = (String, RGBColor, Vec<f64>);
 const COLOURS: [RGBColor; 4] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
@@ -48,7 +50,7 @@ fn range<'a>(series: impl IntoIterator<Item = &'a [f64]>) -> std::ops::Range<f64
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), &v| {
             (low.min(v), high.max(v))
         });
-    if !(low <= high) {
+    if low > high {
         return -1.0..1.0;
     }
     let margin = ((high - low) * 0.05).max(1e-3);
@@ -130,7 +132,7 @@ fn panels(
     title: &str,
     time: &[f64],
     units: &str,
-    panels: [(&str, Vec<(String, RGBColor, Vec<f64>)>); 2],
+    panels: [(&str, Vec<Series>); 2],
 ) -> anyhow::Result<()> {
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE)?;
