@@ -82,6 +82,9 @@ pub struct Tunnel {
 /// Largest relaxation rate of the absorbing layers per step.
 pub const SPONGE_STRENGTH: f64 = 0.1;
 
+/// Thickness of the absorbing layers at the ends of a walled tank, m.
+pub const END_SPONGE: f64 = 0.3;
+
 /// What a tunnel run measured.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TunnelResult {
@@ -257,8 +260,27 @@ pub struct LbmPlantConfig {
     pub noise: NoiseStd,
     /// Seed of the measurement noise.
     pub seed: u64,
-    /// The robot's shape.
-    pub dimensions: RobotDimensions,
+    /// The body's shape.
+    pub shape: BodyShape,
+}
+
+/// The shape of the plant's body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BodyShape {
+    /// The simplified robot ([`Surface::robot`]).
+    Robot(RobotDimensions),
+    /// A sphere of the given radius, m (a test body).
+    Sphere(f64),
+}
+
+impl BodyShape {
+    /// The marker surface at spacing `dx`.
+    pub fn surface(&self, dx: f64) -> Surface {
+        match self {
+            Self::Robot(d) => Surface::robot(d, dx),
+            Self::Sphere(r) => Surface::sphere(*r, dx),
+        }
+    }
 }
 
 impl LbmPlantConfig {
@@ -281,7 +303,7 @@ impl LbmPlantConfig {
             initial_pose: [0.0; 3],
             noise: NoiseStd::default(),
             seed: 0,
-            dimensions: RobotDimensions::default(),
+            shape: BodyShape::Robot(RobotDimensions::default()),
         }
     }
 
@@ -391,9 +413,15 @@ impl LbmPlant {
             Sides::Walls => Boundary::NoSlip,
         };
         let cells = config.cells();
+        // A walled tank reflects the sound of the weakly compressible lattice and holds the
+        // flow the body pushes ahead; absorbing layers at the two ends relax both to rest.
         let sponge = match config.sides {
             Sides::Current => None,
-            Sides::Walls => None,
+            Sides::Walls => Some(Sponge {
+                thickness: [END_SPONGE, END_SPONGE, 0.0, 0.0, 0.0, 0.0],
+                strength: SPONGE_STRENGTH,
+                velocity: [0.0; 3],
+            }),
         };
         let mut fluid = Fluid::<f32>::new(FluidConfig {
             size: cells,
@@ -406,7 +434,7 @@ impl LbmPlant {
         })?;
         fluid.initialise(|_| [0.0; 3]);
         let origin = config.origin();
-        let surface = Surface::robot(&config.dimensions, config.dx);
+        let surface = config.shape.surface(config.dx);
         let body = RigidBody::new(surface, config.inertia)?;
         let [x, y, psi] = config.initial_pose;
         let body_state = BodyState {

@@ -243,11 +243,16 @@ impl RigidBody {
         })
     }
 
-    /// `ρ ∫_V [u_x, u_y, x u_y - y u_x] dV` over the solid (relative to the body origin), from
-    /// the lattice with the smoothed volume fraction `φ = clamp(1/2 - d/Δx, 0, 1)` of each node
-    /// (`d` the signed distance), so that the integral varies continuously as the body moves.
+    /// The enclosed fluid's momentum `[P_x, P_y, L_z]` from the lattice: `ρV` times the mean
+    /// velocity of the nodes inside and `ρJ` times their mean angular velocity, the means
+    /// weighted by the smoothed volume fraction `φ = clamp(1/2 - d/Δx, 0, 1)` (`d` the signed
+    /// distance). Means rather than sums: as the body advances, nodes enter the volume at the
+    /// front with fluid that is still being accelerated and leave at the rear, and a sum would
+    /// count that exchange as a spurious drag `≈ ρ A U ΔU`; the mean is steady in steady
+    /// motion, and it follows the lattice (not the body), which keeps the coupling stable.
     pub fn enclosed_momentum<R: Real>(&self, fluid: &Fluid<R>, state: &BodyState) -> [f64; 3] {
         let dx = fluid.units().dx;
+        let rho = fluid.units().density;
         let size = fluid.size();
         let c = state.position;
         let reach = self.surface.horizontal_extent + dx;
@@ -257,7 +262,7 @@ impl RigidBody {
             let b = ((hi / dx).ceil() as usize + 1).min(n);
             a..b.max(a)
         };
-        let cell_volume = dx * dx * dx;
+        let (mut weight, mut spin_weight) = (0.0, 0.0);
         let mut total = [0.0; 3];
         for z in range(c[2] + z_lo - dx, c[2] + z_hi + dx, size[2]) {
             for y in range(c[1] - reach, c[1] + reach, size[1]) {
@@ -272,15 +277,28 @@ impl RigidBody {
                     if phi == 0.0 {
                         continue;
                     }
-                    let m = fluid.moments([x, y, z]);
-                    let w = phi * m.density * cell_volume;
-                    total[0] += w * m.velocity[0];
-                    total[1] += w * m.velocity[1];
-                    total[2] += w * (r[0] * m.velocity[1] - r[1] * m.velocity[0]);
+                    let u = fluid.moments([x, y, z]).velocity;
+                    weight += phi;
+                    spin_weight += phi * (r[0] * r[0] + r[1] * r[1]);
+                    total[0] += phi * u[0];
+                    total[1] += phi * u[1];
+                    total[2] += phi * (r[0] * u[1] - r[1] * u[0]);
                 }
             }
         }
-        total
+        if weight == 0.0 {
+            return [0.0; 3];
+        }
+        let mass = rho * self.surface.volume;
+        [
+            mass * total[0] / weight,
+            mass * total[1] / weight,
+            if spin_weight > 0.0 {
+                rho * self.surface.yaw_moment * total[2] / spin_weight
+            } else {
+                0.0
+            },
+        ]
     }
 
     /// The IB reaction `A - K q` the solver would return for the markers moving with `q`

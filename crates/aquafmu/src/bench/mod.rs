@@ -3,6 +3,7 @@
 
 mod controller;
 mod lbm;
+mod plant;
 
 /// Options of `aquafmu bench`.
 #[derive(clap::Args)]
@@ -31,6 +32,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.target {
         Target::Lbm => lbm::run(args.json),
         Target::Controller => controller::run(args.json),
-        Target::Plant => anyhow::bail!("bench plant needs the IB-LBM plant fidelity (issue 4)"),
+        Target::Plant => plant::run(args.json),
     }
 }
