@@ -21,7 +21,7 @@ pub struct Args {
     /// Set a parameter, `COMPONENT.NAME=VALUE` (VALUE in TOML syntax: 3, 0.2, true, "text").
     #[arg(long = "set", value_name = "COMPONENT.NAME=VALUE")]
     settings: Vec<String>,
-    /// Write the system as an SSP 1.0 archive (SystemStructure.ssd and both FMUs) to this file
+    /// Write the system as an SSP 1.0 archive (SystemStructure.ssd and the FMUs) to this file
     /// instead of running it.
     #[arg(long, value_name = "FILE.ssp")]
     ssp: Option<PathBuf>,
