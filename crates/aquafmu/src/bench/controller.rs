@@ -168,22 +168,25 @@ pub fn run(json: bool) -> anyhow::Result<()> {
             "controller step (ESO + QP), Np = {}, Nc = {}, rect02 closed loop, {} samples per mode",
             report.horizon_p, report.horizon_c, samples
         );
+        println!("(per sample the fastest of {RUNS} identical runs; single-run figures beside)");
         println!(
-            "{:<10} {:>12} {:>12} {:>12}",
-            "mode", "median [ms]", "p99 [ms]", "max [ms]"
+            "{:<10} {:>12} {:>12} {:>12} {:>14} {:>14}",
+            "mode", "median [ms]", "p99 [ms]", "max [ms]", "1-run median", "1-run p99"
         );
         for m in &report.modes {
             println!(
-                "{:<10} {:>12.3} {:>12.3} {:>12.3}",
+                "{:<10} {:>12.3} {:>12.3} {:>12.3} {:>14.3} {:>14.3}",
                 m.mode,
                 m.median_s * 1e3,
                 m.p99_s * 1e3,
-                m.max_s * 1e3
+                m.max_s * 1e3,
+                m.median_single_run_s * 1e3,
+                m.p99_single_run_s * 1e3
             );
         }
         println!("targets: median <= 0.5 ms, p99 <= 2 ms");
         if let Some(load) = report.load_average {
-            println!("load average {load:.2} (p99 includes preemption by other processes when it exceeds the core count)");
+            println!("load average {load:.2} (single-run p99 includes preemption by other processes when it exceeds the core count)");
         }
     }
     Ok(())
