@@ -214,25 +214,18 @@ fn experiment_json_has_the_interface_shape_and_repeats_exactly() {
 }
 
 #[test]
-fn the_lbm_fidelity_is_refused_with_the_plants_reason() {
+fn a_value_the_plant_refuses_stops_the_run_with_the_plants_reason() {
     let directory = tempfile::tempdir().unwrap();
-    let out = directory.path().to_str().unwrap();
-    let output = aquafmu(&[
-        "experiment",
-        "--scenario",
-        "line02",
-        "--runs",
-        "1",
-        "--fidelity",
-        "lbm",
-        "--out",
-        out,
-    ]);
+    let system = closed_loop(directory.path(), 1.0, "gauss-seidel", 1);
+    let output = aquafmu(&["run", system.to_str().unwrap(), "--set", "plant.fidelity=2"]);
     assert!(!output.status.success());
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(
-        stderr.contains("plant: fmi2ExitInitializationMode returned fmi2Error"),
+        stderr.contains("plant: fmi2") && stderr.contains("returned fmi2Error"),
         "{stderr}"
     );
-    assert!(stderr.contains("fidelity = 1"), "{stderr}");
+    assert!(
+        stderr.contains("fidelity = 2"),
+        "the plant's own message: {stderr}"
+    );
 }
