@@ -105,6 +105,13 @@ pub struct BodyArgs {
     /// Marker spacing in lattice cells.
     #[arg(long, default_value_t = 0.8)]
     pub marker_spacing: f64,
+    /// Thickness of the absorbing layers at the outlet and side walls, in diameters (0 = none).
+    #[arg(long, default_value_t = 2.0)]
+    pub sponge: f64,
+    /// Marker retraction into the body, in lattice cells (default: the measured IB wall
+    /// offset, `lbm::cases::IB_WALL_OFFSET`).
+    #[arg(long)]
+    pub retraction: Option<f64>,
     /// Directory for the force series (CSV), the final field (.vti) and the markers (.vtp).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -177,6 +184,10 @@ struct BodyReport {
     cells: [usize; 3],
     blockage: f64,
     u_lattice: f64,
+    /// Marker retraction in cells.
+    retraction: f64,
+    /// Absorbing-layer thickness in D.
+    sponge: f64,
     tau: f64,
     operator: OperatorArg,
     precision: PrecisionArg,
@@ -203,6 +214,8 @@ fn body_case(shape: Shape, args: &BodyArgs, json: bool) -> anyhow::Result<()> {
     };
     case.mdf = args.mdf;
     case.marker_spacing = args.marker_spacing;
+    case.sponge = args.sponge;
+    case.retraction = args.retraction.unwrap_or(case.retraction);
     let report = match args.precision {
         PrecisionArg::F32 => simulate::<f32>(&case, args)?,
         PrecisionArg::F64 => simulate::<f64>(&case, args)?,
@@ -310,6 +323,8 @@ fn simulate<R: Real>(case: &BodyFlow, args: &BodyArgs) -> anyhow::Result<BodyRep
         cells: [nx, ny, nz],
         blockage: case.blockage(),
         u_lattice: case.u_lattice,
+        retraction: case.retraction,
+        sponge: case.sponge,
         tau: fluid.tau(),
         operator: args.operator,
         precision: args.precision,

@@ -5,12 +5,16 @@
 //! only Re, the resolution and the lattice velocity matter.
 //!
 //! Flow past a body: velocity inlet at x = 0 (half-way moving-wall bounce-back), zero-gradient
-//! outlet, free-slip side walls; the cylinder has a periodic span along z. The body is an
+//! outlet, free-slip side walls; the cylinder has a periodic span along z. Absorbing layers
+//! (see [`crate::Sponge`]) 2 D thick at the outlet and, for the cylinder, the side walls keep
+//! sound from reflecting back: without them the shedding locks onto the channel's transverse
+//! acoustic mode (at D = 10, Re 100, 20 D wide: C_l amplitude 1.99 instead of 0.38). The body is an
 //! immersed boundary started impulsively in uniform flow. C_d = F_x / (½ ρ U² A) with
 //! A = D·span (cylinder) or π D²/4 (sphere). Unsteady statistics (mean C_d, C_l amplitude,
 //! St = f D / U) come from whole lift periods in the last 40 % of the run; L_w is measured on
 //! the centre line from the rear of the body to where u_x turns positive again.
 
+use crate::Sponge;
 use crate::{
     Boundary, Collision, Fluid, FluidConfig, ImmersedBoundary, LbmError, Markers, PhysicalParams,
     Real, Units,
@@ -61,6 +65,13 @@ pub fn poiseuille_error<R: Real>(cells: usize, collision: Collision) -> Result<f
     Ok((num / den).sqrt())
 }
 
+/// Hydrodynamic offset of a plane of markers with Peskin's 4-point kernel and multi-direct
+/// forcing, in cells: a Poiseuille profile between two marker planes extrapolates to zero this
+/// far inside the channel (0.75-0.78 for τ = 0.56-0.65 and 1-5 forcing passes; see
+/// `tests/ib_wall_offset.rs`). The diffuse body is that much thicker than its markers, so the
+/// cases place the markers this far inside the nominal surface.
+pub const IB_WALL_OFFSET: f64 = 0.77;
+
 /// Schiller-Naumann drag correlation of a sphere, `24/Re (1 + 0.15 Re^0.687)`.
 pub fn schiller_naumann(re: f64) -> f64 {
     24.0 / re * (1.0 + 0.15 * re.powf(0.687))
@@ -102,6 +113,10 @@ pub struct BodyFlow {
     pub mdf: usize,
     /// Marker spacing in cells.
     pub marker_spacing: f64,
+    /// Thickness of the absorbing layers at the outlet and side walls, in D (0 = none).
+    pub sponge: f64,
+    /// Markers sit this many cells inside the nominal surface (see the module docs).
+    pub retraction: f64,
 }
 
 impl BodyFlow {
@@ -127,6 +142,8 @@ impl BodyFlow {
             collision: Collision::BGK,
             mdf: 3,
             marker_spacing: 0.8,
+            sponge: 2.0,
+            retraction: IB_WALL_OFFSET,
         }
     }
 
@@ -183,7 +200,8 @@ pub struct BodyResult<R: Real> {
     pub cl_amp: Option<f64>,
     /// Strouhal number (unsteady cases).
     pub st: Option<f64>,
-    /// Whether a steady case met the convergence criterion (ΔC_d < 1e-4 over 5 D/U).
+    /// Whether a steady case met the convergence criterion (ΔC_d < 1e-4 over 5 D/U, checked
+    /// after 60 % of the planned time: the recirculation length settles much later than C_d).
     pub converged: bool,
     /// `(t U/D, C_d, C_l)` at every step.
     pub series: Vec<(f64, f64, f64)>,
@@ -239,13 +257,23 @@ pub fn run_body_flow<R: Real>(
         body_force: [0.0; 3],
         mach_limit: 0.5,
     })?;
+    if case.sponge > 0.0 {
+        // the sphere's flow is steady: an outlet layer suffices, side layers would crowd it
+        let t = case.sponge * diameter;
+        let side = if cylinder { t } else { 0.0 };
+        fluid.set_sponge(Sponge {
+            thickness: [0.0, t, side, side, 0.0, 0.0],
+            strength: 0.1,
+            velocity: [speed, 0.0, 0.0],
+        })?;
+    }
     let centre_cells = [
         case.upstream * d as f64,
         (ny as f64 - 1.0) / 2.0,
         (nz as f64 - 1.0) / 2.0,
     ];
     let centre = centre_cells.map(|c| c * dx);
-    let radius = 0.5 * diameter;
+    let radius = 0.5 * diameter - case.retraction * dx;
     let markers = if cylinder {
         Markers::cylinder_z(
             [centre[0], centre[1], 0.0],
@@ -294,7 +322,7 @@ pub fn run_body_flow<R: Real>(
                 cl,
             });
             let window = 5 * every as usize;
-            if !unsteady && series.len() > 4 * window && step as f64 > 0.3 * total as f64 {
+            if !unsteady && series.len() > 4 * window && step as f64 > 0.6 * total as f64 {
                 let old = series[series.len() - 1 - window].1;
                 if ((cd - old) / cd).abs() < 1e-4 {
                     converged = true;

@@ -160,13 +160,51 @@ const PAIR_W: [f64; 9] = [
     W_FACE, W_FACE, W_FACE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE,
 ];
 
+/// `B` lanes of one quantity: one per cell of a block. Every operation is lane-wise, so a
+/// block of cells is computed with packed SIMD instructions and no shuffles.
+#[derive(Clone, Copy)]
+struct Lanes<R, const B: usize>([R; B]);
+
+impl<R: Real, const B: usize> Lanes<R, B> {
+    #[inline(always)]
+    fn splat(x: R) -> Self {
+        Self([x; B])
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(R) -> R) -> Self {
+        Self(core::array::from_fn(|l| f(self.0[l])))
+    }
+}
+
+macro_rules! lane_op {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl<R: Real, const B: usize> core::ops::$trait for Lanes<R, B> {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, o: Self) -> Self {
+                Self(core::array::from_fn(|l| self.0[l] $op o.0[l]))
+            }
+        }
+        impl<R: Real, const B: usize> core::ops::$trait<R> for Lanes<R, B> {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, o: R) -> Self {
+                Self(core::array::from_fn(|l| self.0[l] $op o))
+            }
+        }
+    };
+}
+lane_op!(Add, add, +);
+lane_op!(Sub, sub, -);
+lane_op!(Mul, mul, *);
+lane_op!(Div, div, /);
+
 /// Collides `W` cells in place (post-streaming → post-collision populations, deviation form).
 ///
 /// `force` holds the force density per cell when `FORCED`. `TRT` selects the antisymmetric
 /// rate from Λ when the LES changes τ locally; `LES` switches the subgrid model on.
 /// Returns `true` when any cell has a NaN, a non-positive density or a velocity above the
-/// Mach limit. The loop body is branch-free so that the compiler vectorises it over the `W`
-/// cells.
+/// Mach limit. Written on whole lane arrays with no branch, so the block vectorises.
 #[inline(always)]
 pub(crate) fn collide<
     R: Real,
@@ -179,127 +217,122 @@ pub(crate) fn collide<
     force: &[[R; W]; 3],
     k: &KernelParams<R>,
 ) -> bool {
+    type L<R, const W: usize> = Lanes<R, W>;
     let half = R::of(0.5);
     let one = R::ONE;
     let three = R::of(3.0);
     let w0 = R::of(W_REST);
-    let pair_w: [R; 9] = core::array::from_fn(|p| R::of(PAIR_W[p]));
+    let f: [L<R, W>; 19] = core::array::from_fn(|q| Lanes(g[q]));
+    let mut rho_dev = f[0];
+    for fq in &f[1..] {
+        rho_dev = rho_dev + *fq;
+    }
+    let rho = rho_dev + one;
+    let d: [L<R, W>; 9] = core::array::from_fn(|p| f[2 * p + 1] - f[2 * p + 2]);
+    let jx = d[0] + d[3] + d[4] + d[5] + d[6];
+    let jy = d[1] + d[3] - d[4] + d[7] + d[8];
+    let jz = d[2] + d[5] - d[6] + d[7] - d[8];
+    let inv_rho = L::splat(one) / rho;
+    let (fx, fy, fz) = (Lanes(force[0]), Lanes(force[1]), Lanes(force[2]));
+    let (ux, uy, uz) = if FORCED {
+        (
+            (jx + fx * half) * inv_rho,
+            (jy + fy * half) * inv_rho,
+            (jz + fz * half) * inv_rho,
+        )
+    } else {
+        (jx * inv_rho, jy * inv_rho, jz * inv_rho)
+    };
+    let u2 = ux * ux + uy * uy + uz * uz;
     let mut bad = false;
     for l in 0..W {
-        let f: [R; 19] = core::array::from_fn(|q| g[q][l]);
-        let mut rho_dev = f[0];
-        for fq in &f[1..] {
-            rho_dev += *fq;
-        }
-        let rho = one + rho_dev;
-        let jx = (f[1] - f[2]) + (f[7] - f[8]) + (f[9] - f[10]) + (f[11] - f[12]) + (f[13] - f[14]);
-        let jy = (f[3] - f[4]) + (f[7] - f[8]) - (f[9] - f[10]) + (f[15] - f[16]) + (f[17] - f[18]);
-        let jz =
-            (f[5] - f[6]) + (f[11] - f[12]) - (f[13] - f[14]) + (f[15] - f[16]) - (f[17] - f[18]);
-        let (fx, fy, fz) = if FORCED {
-            (force[0][l], force[1][l], force[2][l])
-        } else {
-            (R::ZERO, R::ZERO, R::ZERO)
-        };
-        let inv_rho = one / rho;
-        let (ux, uy, uz) = if FORCED {
-            (
-                (jx + half * fx) * inv_rho,
-                (jy + half * fy) * inv_rho,
-                (jz + half * fz) * inv_rho,
-            )
-        } else {
-            (jx * inv_rho, jy * inv_rho, jz * inv_rho)
-        };
-        let u2 = ux * ux + uy * uy + uz * uz;
-        bad |= !(rho > R::ZERO) | !(u2 <= k.u2_limit);
-
-        let cu = [
-            ux,
-            uy,
-            uz,
-            ux + uy,
-            ux - uy,
-            ux + uz,
-            ux - uz,
-            uy + uz,
-            uy - uz,
-        ];
-        // geq_i = sym ± asym
-        let base = rho_dev - R::of(1.5) * rho * u2;
-        let rho45 = R::of(4.5) * rho;
-        let rho3 = three * rho;
-        let sym: [R; 9] = core::array::from_fn(|p| pair_w[p] * (base + rho45 * cu[p] * cu[p]));
-        let asym: [R; 9] = core::array::from_fn(|p| pair_w[p] * rho3 * cu[p]);
-        let geq0 = w0 * base;
-
-        let (omega_plus, omega_minus) = if LES {
-            let s: [R; 9] =
-                core::array::from_fn(|p| f[2 * p + 1] + f[2 * p + 2] - (sym[p] + sym[p]));
-            let pxx = s[0] + s[3] + s[4] + s[5] + s[6];
-            let pyy = s[1] + s[3] + s[4] + s[7] + s[8];
-            let pzz = s[2] + s[5] + s[6] + s[7] + s[8];
-            let pxy = s[3] - s[4];
-            let pxz = s[5] - s[6];
-            let pyz = s[7] - s[8];
-            let pp = pxx * pxx
-                + pyy * pyy
-                + pzz * pzz
-                + R::of(2.0) * (pxy * pxy + pxz * pxz + pyz * pyz);
-            let tau = half
-                * (k.tau0 + (k.tau0 * k.tau0 + k.les_coefficient * pp.sqrt() * inv_rho).sqrt());
-            let op = one / tau;
-            let om = if TRT {
-                one / (k.magic / (tau - half) + half)
-            } else {
-                op
-            };
-            (op, om)
-        } else {
-            (k.omega_plus, k.omega_minus)
-        };
-        let src_plus = one - half * omega_plus;
-        let src_minus = one - half * omega_minus;
-
-        let mut out0 = f[0] - omega_plus * (f[0] - geq0);
-        if FORCED {
-            let uf = ux * fx + uy * fy + uz * fz;
-            out0 += src_plus * (-three * w0 * uf);
-            let cf = [
-                fx,
-                fy,
-                fz,
-                fx + fy,
-                fx - fy,
-                fx + fz,
-                fx - fz,
-                fy + fz,
-                fy - fz,
-            ];
-            for p in 0..9 {
-                let (a, b) = (f[2 * p + 1], f[2 * p + 2]);
-                let gp = half * (a + b);
-                let gm = half * (a - b);
-                let s_sym = pair_w[p] * (R::of(9.0) * cu[p] * cf[p] - three * uf);
-                let s_asym = pair_w[p] * three * cf[p];
-                let dp = omega_plus * (gp - sym[p]) - src_plus * s_sym;
-                let dm = omega_minus * (gm - asym[p]) - src_minus * s_asym;
-                g[2 * p + 1][l] = a - dp - dm;
-                g[2 * p + 2][l] = b - dp + dm;
-            }
-        } else {
-            for p in 0..9 {
-                let (a, b) = (f[2 * p + 1], f[2 * p + 2]);
-                let gp = half * (a + b);
-                let gm = half * (a - b);
-                let dp = omega_plus * (gp - sym[p]);
-                let dm = omega_minus * (gm - asym[p]);
-                g[2 * p + 1][l] = a - dp - dm;
-                g[2 * p + 2][l] = b - dp + dm;
-            }
-        }
-        g[0][l] = out0;
+        bad |= !(rho.0[l] > R::ZERO) | !(u2.0[l] <= k.u2_limit);
     }
+
+    let cu = [
+        ux,
+        uy,
+        uz,
+        ux + uy,
+        ux - uy,
+        ux + uz,
+        ux - uz,
+        uy + uz,
+        uy - uz,
+    ];
+    // geq_{2p+1} = sym_p + asym_p, geq_{2p+2} = sym_p - asym_p
+    let base = rho_dev - rho * u2 * R::of(1.5);
+    let rho45 = rho * R::of(4.5);
+    let rho3 = rho * three;
+    let sym: [L<R, W>; 9] =
+        core::array::from_fn(|p| (base + rho45 * cu[p] * cu[p]) * R::of(PAIR_W[p]));
+    let asym: [L<R, W>; 9] = core::array::from_fn(|p| rho3 * cu[p] * R::of(PAIR_W[p]));
+    let geq0 = base * w0;
+
+    let (omega_plus, omega_minus) = if LES {
+        let s: [L<R, W>; 9] =
+            core::array::from_fn(|p| f[2 * p + 1] + f[2 * p + 2] - (sym[p] + sym[p]));
+        let pxx = s[0] + s[3] + s[4] + s[5] + s[6];
+        let pyy = s[1] + s[3] + s[4] + s[7] + s[8];
+        let pzz = s[2] + s[5] + s[6] + s[7] + s[8];
+        let pxy = s[3] - s[4];
+        let pxz = s[5] - s[6];
+        let pyz = s[7] - s[8];
+        let pp =
+            pxx * pxx + pyy * pyy + pzz * pzz + (pxy * pxy + pxz * pxz + pyz * pyz) * R::of(2.0);
+        let q = pp.map(R::sqrt) * inv_rho * k.les_coefficient + k.tau0 * k.tau0;
+        let tau = (q.map(R::sqrt) + k.tau0) * half;
+        let op = L::splat(one) / tau;
+        let om = if TRT {
+            L::splat(one) / (L::splat(k.magic) / (tau - half) + half)
+        } else {
+            op
+        };
+        (op, om)
+    } else {
+        (L::splat(k.omega_plus), L::splat(k.omega_minus))
+    };
+
+    let mut out0 = f[0] - omega_plus * (f[0] - geq0);
+    if FORCED {
+        let src_plus = L::splat(one) - omega_plus * half;
+        let src_minus = L::splat(one) - omega_minus * half;
+        let uf = ux * fx + uy * fy + uz * fz;
+        out0 = out0 - src_plus * uf * (three * w0);
+        let cf = [
+            fx,
+            fy,
+            fz,
+            fx + fy,
+            fx - fy,
+            fx + fz,
+            fx - fz,
+            fy + fz,
+            fy - fz,
+        ];
+        for p in 0..9 {
+            let (a, b) = (f[2 * p + 1], f[2 * p + 2]);
+            let gp = (a + b) * half;
+            let gm = (a - b) * half;
+            let s_sym = (cu[p] * cf[p] * R::of(9.0) - uf * three) * R::of(PAIR_W[p]);
+            let s_asym = cf[p] * (three * R::of(PAIR_W[p]));
+            let dp = omega_plus * (gp - sym[p]) - src_plus * s_sym;
+            let dm = omega_minus * (gm - asym[p]) - src_minus * s_asym;
+            g[2 * p + 1] = (a - dp - dm).0;
+            g[2 * p + 2] = (b - dp + dm).0;
+        }
+    } else {
+        for p in 0..9 {
+            let (a, b) = (f[2 * p + 1], f[2 * p + 2]);
+            let gp = (a + b) * half;
+            let gm = (a - b) * half;
+            let dp = omega_plus * (gp - sym[p]);
+            let dm = omega_minus * (gm - asym[p]);
+            g[2 * p + 1] = (a - dp - dm).0;
+            g[2 * p + 2] = (b - dp + dm).0;
+        }
+    }
+    g[0] = out0.0;
     bad
 }
 

@@ -71,6 +71,24 @@ pub struct FluidConfig {
     pub mach_limit: f64,
 }
 
+/// Absorbing (sponge) layers: after collision, cells within `thickness` of a face relax towards
+/// the equilibrium of density ρ₀ and `velocity`, `g ← g - σ (g - g^eq_ref)`, with
+/// `σ = strength · (1 - d / thickness)²` at distance `d` from the face.
+///
+/// They absorb the sound that the weakly compressible LBM radiates (an impulsive start, the
+/// lift dipole of a vortex street), which free-slip or velocity walls would reflect: at the
+/// low lattice speed of sound a channel's transverse acoustic mode lies near the shedding
+/// frequency and locks the wake onto it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sponge {
+    /// Layer thickness per face [m] (`[x_min, x_max, y_min, y_max, z_min, z_max]`, 0 = none).
+    pub thickness: [f64; 6],
+    /// Largest relaxation rate per step, in (0, 1].
+    pub strength: f64,
+    /// Reference velocity [m/s] of the target equilibrium (the free stream).
+    pub velocity: [f64; 3],
+}
+
 /// Density [kg/m³] and velocity [m/s] of one cell.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Moments {
@@ -145,6 +163,64 @@ pub struct Fluid<R: Real> {
     body: [R; 3],
     inlet: [[f64; 3]; 6],
     steps: u64,
+    sponge: SpongeProfile<R>,
+}
+
+/// The sponge precomputed: σ per coordinate along each axis and the target equilibrium.
+#[derive(Debug, Clone, Default)]
+struct SpongeProfile<R> {
+    /// σ along x (per cell), y and z; empty when there is no sponge.
+    sigma: [Vec<R>; 3],
+    target: [R; Q],
+}
+
+impl<R: Real> SpongeProfile<R> {
+    fn new(size: [usize; 3], units: &Units, sponge: Option<&Sponge>) -> Self {
+        let Some(sp) = sponge else {
+            return Self {
+                sigma: Default::default(),
+                target: [R::ZERO; Q],
+            };
+        };
+        let sigma = core::array::from_fn(|axis| {
+            (0..size[axis])
+                .map(|i| {
+                    let mut s: f64 = 0.0;
+                    for (side, d) in [(0, i as f64 + 0.5), (1, (size[axis] - i) as f64 - 0.5)] {
+                        let t = sp.thickness[2 * axis + side] / units.dx;
+                        if t > 0.0 && d < t {
+                            s = s.max(sp.strength * (1.0 - d / t).powi(2));
+                        }
+                    }
+                    R::of(s)
+                })
+                .collect()
+        });
+        let u = sp.velocity.map(|c| units.velocity_to_lattice(c));
+        let u2: f64 = u.iter().map(|c| c * c).sum();
+        let target = core::array::from_fn(|q| {
+            let cu: f64 = (0..3).map(|a| f64::from(C[q][a]) * u[a]).sum();
+            R::of(W[q] * (3.0 * cu + 4.5 * cu * cu - 1.5 * u2))
+        });
+        Self { sigma, target }
+    }
+
+    fn active(&self) -> bool {
+        !self.sigma[0].is_empty()
+    }
+
+    /// σ of the row `(y, z)` from the y and z layers.
+    fn row(&self, y: usize, z: usize) -> R {
+        if !self.active() {
+            return R::ZERO;
+        }
+        let (a, b) = (self.sigma[1][y], self.sigma[2][z]);
+        if a > b {
+            a
+        } else {
+            b
+        }
+    }
 }
 
 /// Read-only context of one step, shared by the threads.
@@ -160,6 +236,7 @@ struct StepCtx<'a, R: Real> {
     body: [R; 3],
     has_body: bool,
     params: KernelParams<R>,
+    sponge: &'a SpongeProfile<R>,
 }
 
 impl<R: Real> Fluid<R> {
@@ -213,7 +290,9 @@ impl<R: Real> Fluid<R> {
                 )));
             }
         }
+        let sponge = SpongeProfile::new(config.size, &units, None);
         let mut fluid = Self {
+            sponge,
             src: vec![R::ZERO; cells * Q],
             dst: vec![R::ZERO; cells * Q],
             force: vec![R::ZERO; cells * 3],
@@ -269,6 +348,20 @@ impl<R: Real> Fluid<R> {
     fn index(&self, x: usize, y: usize, z: usize, q: usize) -> usize {
         let [nx, ny, _] = self.config.size;
         ((z * Q + q) * ny + y) * nx + x
+    }
+
+    /// Adds absorbing layers (replacing any previous ones).
+    pub fn set_sponge(&mut self, sponge: Sponge) -> Result<(), LbmError> {
+        if !(sponge.strength > 0.0 && sponge.strength <= 1.0)
+            || sponge.thickness.iter().any(|t| !(*t >= 0.0))
+        {
+            return Err(LbmError::InvalidParameter(format!(
+                "sponge strength {} must be in (0, 1] and thicknesses >= 0",
+                sponge.strength
+            )));
+        }
+        self.sponge = SpongeProfile::new(self.config.size, &self.config.units, Some(&sponge));
+        Ok(())
     }
 
     /// Marks cells as solid (`true`) or fluid; solid cells are bounced back from.
@@ -400,6 +493,7 @@ impl<R: Real> Fluid<R> {
             body: self.body,
             has_body: self.body.iter().any(|b| *b != R::ZERO),
             params: KernelParams::new(&self.config.collision, self.tau, self.config.mach_limit),
+            sponge: &self.sponge,
         }
     }
 
@@ -717,10 +811,29 @@ fn cell_general<R: Real, const TRT: bool, const LES: bool>(
     } else {
         collide::<R, 1, TRT, LES, false>(&mut g, &[[R::ZERO]; 3], &ctx.params)
     };
+    if ctx.sponge.active() {
+        let row = ctx.sponge.row(y, z);
+        let sx = ctx.sponge.sigma[0][x];
+        absorb(
+            &mut g,
+            &[if sx > row { sx } else { row }],
+            &ctx.sponge.target,
+        );
+    }
     for q in 0..Q {
         out[(q * ny + y) * nx + x] = g[q][0];
     }
     bad
+}
+
+/// Relaxes post-collision populations towards the sponge's target equilibrium.
+#[inline(always)]
+fn absorb<R: Real, const B: usize>(g: &mut [[R; B]; Q], sigma: &[R; B], target: &[R; Q]) {
+    for q in 0..Q {
+        for l in 0..B {
+            g[q][l] = g[q][l] - sigma[l] * (g[q][l] - target[q]);
+        }
+    }
 }
 
 fn plane_step<R: Real, const TRT: bool, const LES: bool>(
@@ -738,50 +851,70 @@ fn plane_step<R: Real, const TRT: bool, const LES: bool>(
             }
             continue;
         }
-        bad |= cell_general::<R, TRT, LES>(ctx, 0, y, z, out);
-        bad |= cell_general::<R, TRT, LES>(ctx, nx - 1, y, z, out);
-        bad |= if ctx.has_body || ctx.force_rows[row] {
-            row_fast::<R, TRT, LES, true>(ctx, y, z, out)
-        } else {
-            row_fast::<R, TRT, LES, false>(ctx, y, z, out)
+        let forced = ctx.has_body || ctx.force_rows[row];
+        let span = |x0: usize, len: usize, out: &mut [R]| {
+            if forced {
+                row_fast::<R, TRT, LES, true>(ctx, y, z, x0, len, out)
+            } else {
+                row_fast::<R, TRT, LES, false>(ctx, y, z, x0, len, out)
+            }
         };
+        if ctx.faces[0] == Boundary::Periodic {
+            bad |= span(0, 1, out) | span(nx - 1, 1, out);
+        } else {
+            bad |= cell_general::<R, TRT, LES>(ctx, 0, y, z, out);
+            bad |= cell_general::<R, TRT, LES>(ctx, nx - 1, y, z, out);
+        }
+        bad |= span(1, nx - 2, out);
     }
     bad
 }
 
-/// Cells `1 .. nx-1` of an interior row: shifted slices, blocks of [`BLOCK`] cells.
+/// Cells `x0 .. x0 + n` of an interior row: shifted slices, blocks of [`BLOCK`] cells.
+/// The span must not straddle the x wrap: `x0 - c_x` and `x0 + n - 1 - c_x`, taken modulo nx,
+/// must bound a contiguous range (true for the interior `1 .. nx-1` and for single cells).
 fn row_fast<R: Real, const TRT: bool, const LES: bool, const FORCED: bool>(
     ctx: &StepCtx<'_, R>,
     y: usize,
     z: usize,
+    x0: usize,
+    n: usize,
     out: &mut [R],
 ) -> bool {
     let [nx, ny, nz] = ctx.size;
-    let n = nx - 2;
     let src: [&[R]; Q] = core::array::from_fn(|q| {
         let [cx, cy, cz] = C[q];
         let ys = wrap(y as i64 - i64::from(cy), ny);
         let zs = wrap(z as i64 - i64::from(cz), nz);
-        let start = ((zs * Q + q) * ny + ys) * nx + (1 - cx) as usize;
+        let start = ((zs * Q + q) * ny + ys) * nx + wrap(x0 as i64 - i64::from(cx), nx);
         &ctx.src[start..start + n]
     });
     let mut chunks = out.chunks_exact_mut(nx * ny);
     let mut dst: [&mut [R]; Q] = core::array::from_fn(|_| {
         let plane = chunks.next().unwrap_or_default();
-        &mut plane[y * nx + 1..y * nx + 1 + n]
+        &mut plane[y * nx + x0..y * nx + x0 + n]
     });
     let force: [&[R]; 3] = core::array::from_fn(|c| {
-        let start = ((z * 3 + c) * ny + y) * nx + 1;
+        let start = ((z * 3 + c) * ny + y) * nx + x0;
         &ctx.force[start..start + n]
     });
+    let sponge_row = ctx.sponge.row(y, z);
+    let sponge_x: &[R] = if ctx.sponge.active() {
+        &ctx.sponge.sigma[0][x0..x0 + n]
+    } else {
+        &[]
+    };
     let mut bad = false;
     let mut i = 0;
     while i + BLOCK <= n {
-        bad |= block::<R, BLOCK, TRT, LES, FORCED>(ctx, &src, &mut dst, &force, i);
+        bad |= block::<R, BLOCK, TRT, LES, FORCED>(
+            ctx, &src, &mut dst, &force, sponge_x, sponge_row, i,
+        );
         i += BLOCK;
     }
     while i < n {
-        bad |= block::<R, 1, TRT, LES, FORCED>(ctx, &src, &mut dst, &force, i);
+        bad |=
+            block::<R, 1, TRT, LES, FORCED>(ctx, &src, &mut dst, &force, sponge_x, sponge_row, i);
         i += 1;
     }
     bad
@@ -793,6 +926,8 @@ fn block<R: Real, const B: usize, const TRT: bool, const LES: bool, const FORCED
     src: &[&[R]; Q],
     dst: &mut [&mut [R]; Q],
     force: &[&[R]; 3],
+    sponge_x: &[R],
+    sponge_row: R,
     i: usize,
 ) -> bool {
     let mut g = [[R::ZERO; B]; Q];
@@ -809,6 +944,19 @@ fn block<R: Real, const B: usize, const TRT: bool, const LES: bool, const FORCED
         }
     }
     let bad = collide::<R, B, TRT, LES, FORCED>(&mut g, &f, &ctx.params);
+    if !sponge_x.is_empty() {
+        let sigma: [R; B] = core::array::from_fn(|l| {
+            let s = sponge_x[i + l];
+            if s > sponge_row {
+                s
+            } else {
+                sponge_row
+            }
+        });
+        if sigma.iter().any(|s| *s > R::ZERO) {
+            absorb(&mut g, &sigma, &ctx.sponge.target);
+        }
+    }
     for q in 0..Q {
         dst[q][i..i + B].copy_from_slice(&g[q]);
     }

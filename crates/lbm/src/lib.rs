@@ -24,7 +24,7 @@ pub mod units;
 
 pub use collision::{Collision, Operator};
 pub use error::{Divergence, LbmError};
-pub use fluid::{Boundary, Faces, Fields, Fluid, FluidConfig, Moments};
+pub use fluid::{Boundary, Faces, Fields, Fluid, FluidConfig, Moments, Sponge};
 pub use ibm::{ImmersedBoundary, Load, Markers};
 pub use real::Real;
 pub use units::{PhysicalParams, Units};
