@@ -220,12 +220,10 @@ fn a_value_the_plant_refuses_stops_the_run_with_the_plants_reason() {
     let output = aquafmu(&["run", system.to_str().unwrap(), "--set", "plant.fidelity=2"]);
     assert!(!output.status.success());
     let stderr = String::from_utf8_lossy(&output.stderr);
+    // The table declares fidelity in [0, 1]: the FMU refuses the set, naming the range.
     assert!(
-        stderr.contains("plant: fmi2") && stderr.contains("returned fmi2Error"),
+        stderr.contains("plant: fmi2SetInteger of plant.fidelity returned fmi2Error")
+            && stderr.contains("outside [0, 1]"),
         "{stderr}"
-    );
-    assert!(
-        stderr.contains("fidelity = 2"),
-        "the plant's own message: {stderr}"
     );
 }
