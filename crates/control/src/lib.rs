@@ -23,7 +23,8 @@
 //!
 //! `T = 0.1 s`, `Np = 20`, `Nc = 5`, ESO `ω = 3 rad/s`, thrust ±1.8 N per propeller
 //! (deliverable set `|X| + |Y| + |N|/(√2·0.2 m) ≤ 5.09 N`), `|Δτ| ≤ 1 N` per sample, soft speed
-//! bound 0.3 m/s, weights in [`Weights`]; each is justified where it is defined
+//! bound 0.3 m/s, low-pass 2 s on the adapted current and 1 s on the compensation, weights in
+//! [`Weights`]; each is justified where it is defined
 //! ([`ControllerConfig`], [`RobotParams`], [`Weights`]).
 //!
 //! # The four modes
