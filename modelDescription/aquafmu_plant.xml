@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="aquafmu_plant" guid="{9cfc1815-41b4-f637-cb94-6c4b22f47db0}" description="Spherical underwater robot ASR-V in the horizontal plane (3 DOF): identified surrogate damping with a uniform current, four propellers in an X arrangement, seeded measurement noise." author="aquafmu" version="0.1.0" generationTool="aquafmu-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="aquafmu_plant" guid="{15f0f45f-3d9b-0e59-acfb-3ddd9c71c373}" description="Spherical underwater robot ASR-V in the horizontal plane (3 DOF): identified surrogate damping with a uniform current, four propellers in an X arrangement, seeded measurement noise." author="aquafmu" version="0.1.0" generationTool="aquafmu-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="aquafmu_plant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="N">
@@ -154,6 +154,9 @@
     </ScalarVariable>
     <ScalarVariable name="lbm_dx" valueReference="109" description="Lattice spacing of the IB-LBM fidelity (&gt; 0; unused by the surrogate)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="lbm_smagorinsky" valueReference="111" description="Smagorinsky constant of the IB-LBM subgrid model on top of TRT (0 = none; below about 0.1 the robot's Reynolds numbers are unstable)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0" max="0.99" start="0.16"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

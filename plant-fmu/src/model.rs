@@ -1,4 +1,6 @@
-//! [`PlantModel`]: the surrogate [`robot::surrogate::Plant`] behind the [`FmuModel`] trait.
+//! [`PlantModel`]: the surrogate [`robot::surrogate::Plant`] (fidelity 0) or the IB-LBM
+//! [`robot::lbm_plant::LbmPlant`] (fidelity 1, parameters `lbm_dx`, `lbm_smagorinsky`; its
+//! state bytes, lattice included, follow the JSON header) behind the [`FmuModel`] trait.
 //!
 //! Parameters may be set before `fmi2ExitInitializationMode`; every accepted set rebuilds the
 //! plant at its initial state (keeping the inputs), so the outputs read during initialisation
@@ -9,20 +11,23 @@
 
 use fmi2::abi::Status;
 use fmi2::model::{FmuModel, InstantiateContext, LogSink, ModelError, ValueReference};
+use lbm::Collision;
 use nalgebra::Vector2;
 use robot::body::yaw_inertia;
 use robot::damping::DampingTable;
+use robot::lbm_plant::{LbmPlant, LbmPlantConfig};
+use robot::rigid_body::Inertia;
 use robot::surrogate::{Plant, PlantConfig, PlantState};
 use robot::RobotError;
 use serde::{Deserialize, Serialize};
 
-use crate::variables::{vr, DEFAULT_LBM_DX, LOG_PLANT};
+use crate::variables::{vr, DEFAULT_LBM_DX, DEFAULT_LBM_SMAGORINSKY, LOG_PLANT};
 
 /// File name of the damping table in the FMU's `resources/` directory.
 pub const DAMPING_TABLE_FILE: &str = "damping_table.json";
 
 /// Tag of the serialised FMU state; bumped whenever [`SavedState`] changes shape.
-const STATE_FORMAT: &str = "aquafmu_plant state v1";
+const STATE_FORMAT: &str = "aquafmu_plant state v2";
 
 /// The parameter values, as set.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -31,10 +36,37 @@ struct Parameters {
     fidelity: i32,
     seed: i32,
     lbm_dx: f64,
+    lbm_smagorinsky: f64,
+}
+
+impl Parameters {
+    /// The IB-LBM plant's configuration for these parameters (experiments' domain).
+    fn lbm_config(&self) -> LbmPlantConfig {
+        let c = &self.config;
+        LbmPlantConfig {
+            collision: if self.lbm_smagorinsky > 0.0 {
+                Collision::trt_les(self.lbm_smagorinsky)
+            } else {
+                Collision::TRT
+            },
+            inertia: Inertia {
+                mass: c.mass,
+                yaw_inertia: c.yaw_inertia,
+            },
+            thrust_max: c.thrust_max,
+            initial_pose: c.initial_pose.into(),
+            noise: c.noise,
+            seed: c.seed,
+            ..LbmPlantConfig::experiments(self.lbm_dx)
+        }
+    }
 }
 
 /// What `fmi2GetFMUstate` / `fmi2SerializeFMUstate` store: parameters plus the plant's state
 /// (pose, velocity, inputs, time, last measurement, noise generator).
+///
+/// Bytes: a little-endian `u64` length, this struct as JSON, then (fidelity 1 only) the
+/// IB-LBM plant's own state bytes (its scalars and the lattice's populations).
 #[derive(Serialize, Deserialize)]
 struct SavedState {
     format: String,
@@ -43,10 +75,31 @@ struct SavedState {
 }
 
 /// The plant FMU's model.
-#[derive(Debug)]
 pub struct PlantModel {
     parameters: Parameters,
     plant: Plant,
+    /// The IB-LBM plant, built at `fmi2ExitInitializationMode` when `fidelity = 1`; it then
+    /// owns the outputs, while `plant` keeps the inputs.
+    lbm: Option<Box<LbmPlant>>,
+}
+
+impl std::fmt::Debug for LbmSummary<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "LbmPlant({:?} cells)", self.0.config().cells())
+    }
+}
+
+/// Debug view of the IB-LBM plant (the lattice is too big to print).
+struct LbmSummary<'a>(&'a LbmPlant);
+
+impl std::fmt::Debug for PlantModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PlantModel")
+            .field("parameters", &self.parameters)
+            .field("plant", &self.plant)
+            .field("lbm", &self.lbm.as_deref().map(LbmSummary))
+            .finish()
+    }
 }
 
 fn invalid(value_reference: ValueReference, error: RobotError) -> ModelError {
@@ -85,8 +138,10 @@ impl PlantModel {
                 fidelity: 0,
                 seed: 0,
                 lbm_dx: DEFAULT_LBM_DX,
+                lbm_smagorinsky: DEFAULT_LBM_SMAGORINSKY,
             },
             plant,
+            lbm: None,
         })
     }
 
@@ -135,6 +190,7 @@ impl PlantModel {
                 }
                 p.lbm_dx = value;
             }
+            vr::LBM_SMAGORINSKY => p.lbm_smagorinsky = value,
             _ => return Err(ModelError::UnknownValueReference(value_reference)),
         }
         let start = self.plant.state().time;
@@ -145,6 +201,22 @@ impl PlantModel {
 
 impl FmuModel for PlantModel {
     fn get_real(&self, vr: ValueReference) -> Result<f64, ModelError> {
+        if let Some(lbm) = &self.lbm {
+            let m = &lbm.scalars().measurement;
+            let out = match vr {
+                vr::X | vr::Y | vr::PSI => Some(lbm.eta()[(vr - vr::X) as usize]),
+                vr::U | vr::V | vr::R => Some(lbm.nu()[(vr - vr::U) as usize]),
+                vr::X_MEAS | vr::Y_MEAS | vr::PSI_MEAS => Some(m.eta[(vr - vr::X_MEAS) as usize]),
+                vr::U_MEAS | vr::V_MEAS | vr::R_MEAS => Some(m.nu[(vr - vr::U_MEAS) as usize]),
+                vr::F_HYDRO_X | vr::F_HYDRO_Y | vr::M_HYDRO_N => {
+                    Some(lbm.hydro_force()[(vr - vr::F_HYDRO_X) as usize])
+                }
+                _ => None,
+            };
+            if let Some(v) = out {
+                return Ok(v);
+            }
+        }
         let s = self.plant.state();
         let c = &self.parameters.config;
         Ok(match vr {
@@ -174,6 +246,7 @@ impl FmuModel for PlantModel {
             vr::NOISE_VEL_STD => c.noise.velocity,
             vr::NOISE_RATE_STD => c.noise.yaw_rate,
             vr::LBM_DX => self.parameters.lbm_dx,
+            vr::LBM_SMAGORINSKY => self.parameters.lbm_smagorinsky,
             _ => return Err(ModelError::UnknownValueReference(vr)),
         })
     }
@@ -230,12 +303,32 @@ impl FmuModel for PlantModel {
     }
 
     fn exit_initialization_mode(&mut self, log: &mut dyn LogSink) -> Result<(), ModelError> {
-        if self.parameters.fidelity != 0 {
-            return Err(ModelError::Failed(format!(
-                "fidelity = {} (IB-LBM) is not available in this version of aquafmu_plant: \
-                 the IB-LBM plant arrives with issue 4; set fidelity = 0 (surrogate)",
-                self.parameters.fidelity
-            )));
+        match self.parameters.fidelity {
+            0 => self.lbm = None,
+            1 => {
+                let lbm = LbmPlant::new(self.parameters.lbm_config(), self.plant.state().time)
+                    .map_err(|e| ModelError::Failed(format!("IB-LBM plant refused: {e}")))?;
+                if log.is_enabled(LOG_PLANT) {
+                    log.log(
+                        Status::Ok,
+                        LOG_PLANT,
+                        &format!(
+                            "IB-LBM plant: dx {} m, {:?} cells, lattice dt {} s, {}, {} markers",
+                            self.parameters.lbm_dx,
+                            lbm.config().cells(),
+                            lbm.dt(),
+                            lbm.config().collision.name(),
+                            lbm.body().markers().len()
+                        ),
+                    );
+                }
+                self.lbm = Some(Box::new(lbm));
+            }
+            other => {
+                return Err(ModelError::Failed(format!(
+                    "fidelity = {other}: 0 = surrogate, 1 = IB-LBM"
+                )))
+            }
         }
         if log.is_enabled(LOG_PLANT) {
             let c = &self.parameters.config;
@@ -261,6 +354,18 @@ impl FmuModel for PlantModel {
     }
 
     fn do_step(&mut self, _time: f64, step: f64, _log: &mut dyn LogSink) -> Result<(), ModelError> {
+        if let Some(lbm) = &mut self.lbm {
+            let s = self.plant.state();
+            lbm.set_command(s.command);
+            lbm.set_current(s.current)
+                .and_then(|()| lbm.advance(step))
+                .map_err(|e| ModelError::Failed(e.to_string()))?;
+            // the surrogate only keeps the inputs; keep its clock in step
+            let mut kept = self.plant.state().clone();
+            kept.time += step;
+            self.plant.restore(kept);
+            return Ok(());
+        }
         self.plant.advance(step).map_err(|e| match e {
             RobotError::NonFiniteState { .. } => ModelError::Discard(e.to_string()),
             _ => ModelError::Failed(e.to_string()),
@@ -273,13 +378,26 @@ impl FmuModel for PlantModel {
             parameters: self.parameters.clone(),
             plant: self.plant.state().clone(),
         };
-        serde_json::to_vec(&saved)
-            .map_err(|e| ModelError::Failed(format!("cannot save the state: {e}")))
+        let header = serde_json::to_vec(&saved)
+            .map_err(|e| ModelError::Failed(format!("cannot save the state: {e}")))?;
+        let mut out = (header.len() as u64).to_le_bytes().to_vec();
+        out.extend_from_slice(&header);
+        if let Some(lbm) = &self.lbm {
+            out.extend_from_slice(&lbm.save_state());
+        }
+        Ok(out)
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
-        let saved: SavedState = serde_json::from_slice(bytes)
-            .map_err(|e| ModelError::Failed(format!("not an aquafmu_plant state: {e}")))?;
+        let bad = |why: String| ModelError::Failed(format!("not an aquafmu_plant state: {why}"));
+        let len = bytes
+            .get(..8)
+            .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")) as usize)
+            .ok_or_else(|| bad("too short".into()))?;
+        let header = bytes
+            .get(8..8usize.saturating_add(len))
+            .ok_or_else(|| bad("truncated".into()))?;
+        let saved: SavedState = serde_json::from_slice(header).map_err(|e| bad(e.to_string()))?;
         if saved.format != STATE_FORMAT {
             return Err(ModelError::Failed(format!(
                 "state format {:?} is not {STATE_FORMAT:?}",
@@ -289,8 +407,26 @@ impl FmuModel for PlantModel {
         let mut plant = Plant::new(saved.parameters.config.clone(), saved.plant.time)
             .map_err(|e| ModelError::Failed(format!("the saved parameters are refused: {e}")))?;
         plant.restore(saved.plant);
+        let rest = &bytes[8 + len..];
+        let lbm = if rest.is_empty() {
+            None
+        } else {
+            // reuse the lattice when it has the same configuration, else build one
+            let config = saved.parameters.lbm_config();
+            let mut lbm = match self.lbm.take() {
+                Some(existing) if *existing.config() == config => existing,
+                _ => Box::new(
+                    LbmPlant::new(config, 0.0)
+                        .map_err(|e| ModelError::Failed(format!("IB-LBM plant refused: {e}")))?,
+                ),
+            };
+            lbm.load_state(rest)
+                .map_err(|e| ModelError::Failed(e.to_string()))?;
+            Some(lbm)
+        };
         self.parameters = saved.parameters;
         self.plant = plant;
+        self.lbm = lbm;
         Ok(())
     }
 }

@@ -95,6 +95,8 @@ pub mod vr {
     pub const LBM_DX: ValueReference = 109;
     /// Yaw inertia computed from the mass (calculated parameter).
     pub const YAW_INERTIA: ValueReference = 110;
+    /// Smagorinsky constant of the IB-LBM fidelity's subgrid model (0 = plain TRT).
+    pub const LBM_SMAGORINSKY: ValueReference = 111;
 
     /// Fidelity: 0 = surrogate, 1 = IB-LBM (Integer parameter).
     pub const FIDELITY: ValueReference = 0;
@@ -104,6 +106,9 @@ pub mod vr {
 
 /// Default lattice spacing of the IB-LBM fidelity, m (the robot then spans 6 cells).
 pub const DEFAULT_LBM_DX: f64 = 0.05;
+
+/// Default Smagorinsky constant of the IB-LBM fidelity (TRT + LES).
+pub const DEFAULT_LBM_SMAGORINSKY: f64 = 0.16;
 
 /// Category of the plant's own messages.
 pub const LOG_PLANT: &str = "logPlant";
@@ -258,6 +263,15 @@ pub fn model_info() -> ModelInfo {
             "m",
             DEFAULT_LBM_DX,
         ),
+        param(
+            "lbm_smagorinsky",
+            LBM_SMAGORINSKY,
+            "Smagorinsky constant of the IB-LBM subgrid model on top of TRT (0 = none; \
+             below about 0.1 the robot's Reynolds numbers are unstable)",
+            "",
+            DEFAULT_LBM_SMAGORINSKY,
+        )
+        .with_real_range(0.0, 0.99),
     ];
     ModelInfo {
         model_name: "aquafmu_plant".to_owned(),

@@ -224,21 +224,39 @@ fn start_time_and_steps_move_the_plant() {
     assert!(model.get_real(vr::F_HYDRO_X).unwrap().abs() < 1e-9);
 }
 
+/// Fidelity 1 runs the IB-LBM plant (coarse lattice, 0.1 m): the robot moves forward under
+/// a surge command against a measured hydrodynamic drag, and the state bytes (lattice
+/// included) continue the run exactly.
 #[test]
-fn fidelity_one_is_refused_at_initialisation() {
+fn fidelity_one_runs_the_ib_lbm_plant_and_its_state_round_trips() {
     let mut model = plant();
     model.set_integer(vr::FIDELITY, 1).unwrap();
-    let err = model
-        .exit_initialization_mode(&mut Log::default())
-        .unwrap_err();
-    assert_eq!(err.status(), Status::Error);
-    let message = err.to_string();
-    assert!(
-        message.contains("fidelity = 1")
-            && message.contains("IB-LBM")
-            && message.contains("fidelity = 0"),
-        "{message}"
-    );
+    model.set_real(vr::LBM_DX, 0.1).unwrap();
+    model.exit_initialization_mode(&mut Log::default()).unwrap();
+    model.set_real(vr::TAU_X, 2.0).unwrap();
+    let mut t = 0.0;
+    for _ in 0..5 {
+        model.do_step(t, 0.1, &mut Log::default()).unwrap();
+        t += 0.1;
+    }
+    let u = model.get_real(vr::U).unwrap();
+    assert!(u > 0.0 && u < 2.0 * 0.5 / 6.7, "u = {u}");
+    assert!(model.get_real(vr::F_HYDRO_X).unwrap() < 0.0);
+    let bytes = model.save_state().unwrap();
+    let run = |m: &mut PlantModel, t0: f64| -> Vec<f64> {
+        let mut out = Vec::new();
+        for k in 0..3 {
+            m.do_step(t0 + 0.1 * f64::from(k), 0.1, &mut Log::default())
+                .unwrap();
+            out.push(m.get_real(vr::X).unwrap());
+            out.push(m.get_real(vr::F_HYDRO_X).unwrap());
+        }
+        out
+    };
+    let reference = run(&mut model, t);
+    let mut fresh = plant();
+    fresh.load_state(&bytes).unwrap();
+    assert_eq!(run(&mut fresh, t), reference);
 }
 
 #[test]

@@ -275,10 +275,9 @@ def test_invalid_parameter_values_are_errors(plant, open_plant):
     assert "mass" in text
 
 
-def test_fidelity_lbm_is_refused_with_a_clear_message(plant, open_plant):
+def test_unknown_fidelity_is_refused_with_a_clear_message(plant, open_plant):
     slave = open_plant()
     slave.setupExperiment(startTime=0.0)
     slave.enterInitializationMode()
-    slave.setInteger([plant.vr["fidelity"]], [1])
-    text = assert_refused(slave, slave.exitInitializationMode)
-    assert "IB-LBM" in text and "fidelity = 0" in text
+    text = assert_refused(slave, lambda: slave.setInteger([plant.vr["fidelity"]], [2]))
+    assert "fidelity" in text

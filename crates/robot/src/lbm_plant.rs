@@ -154,11 +154,11 @@ impl Tunnel {
             ],
             body_force: [0.0; 3],
             mach_limit: MACH_LIMIT,
-            sponge: Some(Sponge {
-                thickness: self.sponge,
-                strength: SPONGE_STRENGTH,
-                velocity: stream,
-            }),
+        })?;
+        fluid.set_sponge(Sponge {
+            thickness: self.sponge,
+            strength: SPONGE_STRENGTH,
+            velocity: stream,
         })?;
         fluid.initialise(|_| stream);
         let mut body = RigidBody::new(
@@ -430,8 +430,10 @@ impl LbmPlant {
             faces: [side, side, side, side, Boundary::NoSlip, Boundary::FreeSlip],
             body_force: [0.0; 3],
             mach_limit: MACH_LIMIT,
-            sponge,
         })?;
+        if let Some(sponge) = sponge {
+            fluid.set_sponge(sponge)?;
+        }
         fluid.initialise(|_| [0.0; 3]);
         let origin = config.origin();
         let surface = config.shape.surface(config.dx);

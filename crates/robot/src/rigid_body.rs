@@ -423,7 +423,6 @@ mod tests {
             faces: [Boundary::NoSlip; 6],
             body_force: [0.0; 3],
             mach_limit: 0.5,
-            sponge: None,
         })
         .unwrap();
         fluid.initialise(|_| [0.0; 3]);
