@@ -108,8 +108,8 @@ pub struct BodyArgs {
     /// Thickness of the absorbing layers at the outlet and side walls, in diameters (0 = none).
     #[arg(long, default_value_t = 2.0)]
     pub sponge: f64,
-    /// Marker retraction into the body, in lattice cells (default: the measured IB wall
-    /// offset, `lbm::cases::IB_WALL_OFFSET`).
+    /// Marker retraction into the body, in lattice cells (default: 0 for the cylinder, the
+    /// measured IB wall offset `lbm::cases::IB_WALL_OFFSET` = 0.77 for the sphere).
     #[arg(long)]
     pub retraction: Option<f64>,
     /// Directory for the force series (CSV), the final field (.vti) and the markers (.vtp).

@@ -115,7 +115,8 @@ pub struct BodyFlow {
     pub marker_spacing: f64,
     /// Thickness of the absorbing layers at the outlet and side walls, in D (0 = none).
     pub sponge: f64,
-    /// Markers sit this many cells inside the nominal surface (see the module docs).
+    /// Markers sit this many cells inside the nominal surface ([`IB_WALL_OFFSET`] for the
+    /// sphere, 0 for the cylinder by default; `results/cfd/README.md` reports both).
     pub retraction: f64,
 }
 
@@ -143,7 +144,9 @@ impl BodyFlow {
             mdf: 3,
             marker_spacing: 0.8,
             sponge: 2.0,
-            retraction: IB_WALL_OFFSET,
+            // at D = 20 the cylinder meets its targets without retraction (and misses the Re 40
+            // wake length and the Re 100 drag with it); the sphere at D = 12 needs it
+            retraction: if cylinder { 0.0 } else { IB_WALL_OFFSET },
         }
     }
 

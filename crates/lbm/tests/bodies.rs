@@ -1,18 +1,19 @@
 //! Coarse versions of the immersed-boundary validation cases; the full-resolution runs are
 //! `aquafmu cfd cylinder|sphere` with their results in `results/cfd/`.
 //!
-//! At D = 8 cells the retracted marker ring of the cylinder has a radius of 3.2 cells, the
+//! All three retract the markers by the IB wall offset. At D = 8 cells the retracted marker ring of the cylinder has a radius of 3.2 cells, the
 //! domains are small (cylinder 16 D × 12 D: blockage 8 %; sphere 8 D × 5 D × 5 D) and the
 //! tolerances are those honest for that: measured at the time of writing, Re 40: C_d 1.78,
 //! L_w/D 1.59; Re 100: C_d 1.33, C_l amplitude 0.16, St 0.181; sphere Re 100: C_d 1.13
 //! (Schiller-Naumann 1.09). The lift amplitude and the wake length need D ≈ 20 (see
 //! `results/cfd/README.md`); here they are only required to be of the right kind.
 
-use lbm::cases::{run_body_flow, schiller_naumann, BodyFlow, Shape};
+use lbm::cases::{run_body_flow, schiller_naumann, BodyFlow, Shape, IB_WALL_OFFSET};
 
 fn coarse_cylinder(re: f64, time: f64) -> BodyFlow {
     let mut case = BodyFlow::new(Shape::Cylinder, re);
     case.d_cells = 8;
+    case.retraction = IB_WALL_OFFSET;
     case.length = 16.0;
     case.width = 12.0;
     case.upstream = 5.0;
