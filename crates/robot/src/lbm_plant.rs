@@ -554,8 +554,8 @@ impl LbmPlant {
         let b = &self.scalars.body;
         let reach = self.body.surface().horizontal_extent + 2.0 * self.config.dx;
         let size = self.fluid.size();
-        for axis in 0..2 {
-            let hi = (size[axis] - 1) as f64 * self.config.dx;
+        for (axis, &n) in size.iter().enumerate().take(2) {
+            let hi = (n - 1) as f64 * self.config.dx;
             let p = b.position[axis];
             if !(p - reach >= 0.0 && p + reach <= hi) {
                 return Err(RobotError::InvalidParameter {
@@ -591,8 +591,8 @@ impl LbmPlant {
             let loads = self
                 .body
                 .step(&mut self.fluid, &mut self.scalars.body, thrust)?;
-            for i in 0..3 {
-                sum[i] += loads.hydrodynamic[i];
+            for (total, load) in sum.iter_mut().zip(loads.hydrodynamic) {
+                *total += load;
             }
             self.scalars.lattice_steps += 1;
             self.check_inside()?;
