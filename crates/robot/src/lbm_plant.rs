@@ -103,8 +103,10 @@ pub struct TunnelResult {
 impl Tunnel {
     /// A tunnel for the robot: 2.4 m × 1.4 m × 1.0 m, body 0.8 m downstream of the inlet,
     /// 8 m of travel, the default collision, absorbing layers 0.5 m at the outlet and 0.2 m
-    /// at the other faces (without them the weakly damped sound of the τ ≈ 1/2 lattice,
-    /// reflected between inlet and outlet, grows until the Mach limit).
+    /// at the inlet (without them the weakly damped sound of the τ ≈ 1/2 lattice, reflected
+    /// between inlet and outlet, grows until the Mach limit). No layers on the side walls:
+    /// relaxing towards the free stream there narrows the tunnel and raised the drag by 25-33 %
+    /// (a sphere's towed drag then disagreed with its free-running terminal speed).
     pub fn robot(dx: f64, speed: f64, heading: f64) -> Self {
         Self {
             dx,
@@ -114,7 +116,7 @@ impl Tunnel {
             heading,
             travel: 8.0,
             collision: default_collision(),
-            sponge: [0.2, 0.5, 0.2, 0.2, 0.2, 0.2],
+            sponge: [0.2, 0.5, 0.0, 0.0, 0.0, 0.0],
         }
     }
 

@@ -15,10 +15,7 @@ const DX: f64 = 0.05;
 const RADIUS: f64 = 0.15;
 const THRUST: f64 = 1.0;
 
-/// Known failure, kept visible: the released sphere settles at 0.139 m/s, where the towed
-/// sphere's drag is 1.33 N for the 1 N thrust (33 % off; see results/characterize/README.md).
 #[test]
-#[ignore = "fails: the moving IB body feels ~25 % less drag than the towed one (README)"]
 fn terminal_speed_under_thrust_matches_the_towed_drag() {
     let volume = 4.0 / 3.0 * std::f64::consts::PI * RADIUS.powi(3);
     let mass = 0.82 * 1000.0 * volume;
