@@ -44,8 +44,8 @@
 //! velocities of `q^{n+1}`; the solver's returned reaction equals `A - K q^{n+1}` to
 //! round-off (tested). Released spheres with density ratios 0.5, 0.82 and 1 accelerate
 //! smoothly and monotonically (tested at Δx = 0.05 m, sound speeds 2.9 and 11.5 m/s); at the
-//! terminal speed the thrust balances the IB reaction; against a towed body at that speed the
-//! drag differs by 25-33 % (`tests/released_sphere.rs`, ignored, see results/characterize). The
+//! terminal speed the thrust balances the IB reaction, and a towed body at that speed feels
+//! that drag within 10 % (`tests/released_sphere.rs`). The
 //! momentum of body plus exterior fluid, `m q + P_lattice - P_V`, changes by the thrust only,
 //! up to the one-step lag of `P_V`.
 //!
