@@ -87,15 +87,9 @@ pub struct ControllerModel {
 impl ControllerModel {
     /// A controller with the start values and the damping table of `resources/`.
     pub fn instantiate(context: &InstantiateContext) -> Result<Self, ModelError> {
-        let path = context.resource(DAMPING_TABLE_FILE)?;
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            ModelError::Failed(format!(
-                "cannot read the damping table {}: {e}",
-                path.display()
-            ))
-        })?;
+        let text = context.read_resource(DAMPING_TABLE_FILE)?;
         let table = DampingTable::from_json(&text)
-            .map_err(|e| ModelError::Failed(format!("{}: {e}", path.display())))?;
+            .map_err(|e| ModelError::Failed(format!("resources/{DAMPING_TABLE_FILE}: {e}")))?;
         Ok(Self::with_damping(table))
     }
 

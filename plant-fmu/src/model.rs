@@ -112,15 +112,9 @@ fn invalid(value_reference: ValueReference, error: RobotError) -> ModelError {
 impl PlantModel {
     /// A plant with the start values and the damping table of `resources/`.
     pub fn instantiate(context: &InstantiateContext) -> Result<Self, ModelError> {
-        let path = context.resource(DAMPING_TABLE_FILE)?;
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            ModelError::Failed(format!(
-                "cannot read the damping table {}: {e}",
-                path.display()
-            ))
-        })?;
+        let text = context.read_resource(DAMPING_TABLE_FILE)?;
         let damping = DampingTable::from_json(&text)
-            .map_err(|e| ModelError::Failed(format!("{}: {e}", path.display())))?;
+            .map_err(|e| ModelError::Failed(format!("resources/{DAMPING_TABLE_FILE}: {e}")))?;
         Self::with_damping(damping)
     }
 

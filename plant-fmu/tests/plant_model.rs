@@ -316,8 +316,9 @@ fn a_missing_or_corrupt_damping_table_is_refused() {
     let dir = std::env::temp_dir().join(format!("aquafmu_plant_test_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let err = PlantModel::instantiate(&context(Some(dir.clone()))).unwrap_err();
+    let message = err.to_string();
     assert!(
-        err.to_string().contains("cannot read the damping table"),
+        message.contains("cannot read") && message.contains("damping_table.json"),
         "{err}"
     );
     std::fs::write(dir.join(DAMPING_TABLE_FILE), "{\"surge\": 3}").unwrap();

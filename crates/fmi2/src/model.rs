@@ -1020,6 +1020,13 @@ impl InstantiateContext {
             ))),
         }
     }
+
+    /// The text of a file in `resources/`, or a [`ModelError::Failed`] naming the file.
+    pub fn read_resource(&self, file_name: &str) -> Result<String, ModelError> {
+        let path = self.resource(file_name)?;
+        std::fs::read_to_string(&path)
+            .map_err(|e| ModelError::Failed(format!("cannot read {}: {e}", path.display())))
+    }
 }
 
 /// A running model. Every call is legal by the time it arrives (see the module docs); the

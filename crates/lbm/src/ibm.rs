@@ -352,7 +352,8 @@ impl ImmersedBoundary {
 }
 
 /// Maps a raw lattice coordinate to a cell: periodic axes wrap, others drop outside nodes.
-fn resolve(raw: [i64; 3], size: [usize; 3], faces: &[Boundary; 6]) -> Option<[usize; 3]> {
+/// Public so that couplings which sample the lattice themselves use the same node rule.
+pub fn resolve(raw: [i64; 3], size: [usize; 3], faces: &[Boundary; 6]) -> Option<[usize; 3]> {
     let mut cell = [0usize; 3];
     for a in 0..3 {
         let n = size[a] as i64;

@@ -28,7 +28,6 @@ use lbm::fluid::Boundary;
 use lbm::{Collision, Fluid, FluidConfig, PhysicalParams, Sponge, Units};
 use nalgebra::{Vector2, Vector3};
 use rand::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
@@ -36,7 +35,7 @@ use crate::allocation::{Allocation, ThrusterLayout, DEFAULT_THRUST_MAX};
 use crate::body::{yaw_inertia, MASS};
 use crate::geometry::{RobotDimensions, Surface};
 use crate::rigid_body::{BodyState, Inertia, RigidBody};
-use crate::surrogate::{Measurement, NoiseStd};
+use crate::surrogate::{measure, Measurement, NoiseStd};
 use crate::RobotError;
 
 /// Lattice velocity of the largest expected flow speed (Mach 0.14 at that speed; the local
@@ -664,30 +663,5 @@ impl LbmPlant {
         self.fluid.restore(&populations, steps)?;
         self.scalars = scalars;
         Ok(())
-    }
-}
-
-/// The true values plus one draw of the measurement noise (order x, y, ψ, u, v, r), as the
-/// surrogate plant draws them.
-fn measure(
-    noise: &NoiseStd,
-    eta: &Vector3<f64>,
-    nu: &Vector3<f64>,
-    rng: &mut Pcg64,
-) -> Measurement {
-    let z: [f64; 6] = core::array::from_fn(|_| StandardNormal.sample(rng));
-    Measurement {
-        eta: eta
-            + Vector3::new(
-                noise.position * z[0],
-                noise.position * z[1],
-                noise.heading * z[2],
-            ),
-        nu: nu
-            + Vector3::new(
-                noise.velocity * z[3],
-                noise.velocity * z[4],
-                noise.yaw_rate * z[5],
-            ),
     }
 }

@@ -57,7 +57,6 @@
 
 use std::collections::HashMap;
 
-use lbm::fluid::Boundary;
 use lbm::ibm::peskin4;
 use lbm::{Fluid, ImmersedBoundary, Markers, Real};
 use nalgebra::{Matrix3, Vector3};
@@ -363,7 +362,7 @@ impl RigidBody {
                             base[1] + dy as i64,
                             base[2] + dz as i64,
                         ];
-                        let Some(cell) = resolve(raw, size, &faces) else {
+                        let Some(cell) = lbm::ibm::resolve(raw, size, &faces) else {
                             continue;
                         };
                         if weight == 0.0 || fluid.is_solid(cell) {
@@ -386,25 +385,10 @@ impl RigidBody {
     }
 }
 
-/// The solver's node rule: periodic axes wrap, others drop nodes outside the box.
-fn resolve(raw: [i64; 3], size: [usize; 3], faces: &[Boundary; 6]) -> Option<[usize; 3]> {
-    let mut cell = [0usize; 3];
-    for a in 0..3 {
-        let n = size[a] as i64;
-        cell[a] = if faces[2 * a] == Boundary::Periodic {
-            raw[a].rem_euclid(n) as usize
-        } else if (0..n).contains(&raw[a]) {
-            raw[a] as usize
-        } else {
-            return None;
-        };
-    }
-    Some(cell)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use lbm::fluid::Boundary;
     use lbm::{Collision, FluidConfig, PhysicalParams, Units};
 
     /// A closed box of still water, Δx = 0.05 m, TRT + LES.

@@ -351,8 +351,9 @@ fn relative_velocity(
     nu - inertial_to_body(eta.z, Vector3::new(current.x, current.y, 0.0))
 }
 
-/// The true values plus one draw of the measurement noise (order x, y, ψ, u, v, r).
-fn measure(
+/// The true values plus one draw of the measurement noise (order x, y, ψ, u, v, r); the
+/// IB-LBM plant draws its noise the same way.
+pub(crate) fn measure(
     noise: &NoiseStd,
     eta: &Vector3<f64>,
     nu: &Vector3<f64>,

@@ -54,15 +54,6 @@ struct Report {
     modes: Vec<ModeTiming>,
 }
 
-fn load_average() -> Option<f64> {
-    std::fs::read_to_string("/proc/loadavg")
-        .ok()?
-        .split_whitespace()
-        .next()?
-        .parse()
-        .ok()
-}
-
 fn time_mode(mode: Mode) -> anyhow::Result<Vec<f64>> {
     let config = ControllerConfig::default();
     let trajectory = Trajectory::Rectangle;
@@ -158,7 +149,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         median_s,
         p99_s,
         scenario: "rect02",
-        load_average: load_average(),
+        load_average: super::load_average(),
         modes,
     };
     if json {

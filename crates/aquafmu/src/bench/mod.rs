@@ -35,3 +35,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Target::Plant => plant::run(args.json),
     }
 }
+
+/// The 1-minute load average (`/proc/loadavg`), printed beside timings: above the core count,
+/// neighbours preempt the benchmark and its tail measures them.
+fn load_average() -> Option<f64> {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}

@@ -32,15 +32,6 @@ struct Report {
     load_average: Option<f64>,
 }
 
-fn load_average() -> Option<f64> {
-    std::fs::read_to_string("/proc/loadavg")
-        .ok()?
-        .split_whitespace()
-        .next()?
-        .parse()
-        .ok()
-}
-
 /// Runs `aquafmu bench plant`.
 pub fn run(json: bool) -> anyhow::Result<()> {
     let config = LbmPlantConfig::experiments(DX);
@@ -82,7 +73,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         mlups: cells as f64 / plant_step / 1e6,
         markers: plant.body().markers().len(),
         threads: rayon::current_num_threads(),
-        load_average: load_average(),
+        load_average: super::load_average(),
     };
     if json {
         println!("{}", serde_json::to_string(&report)?);
