@@ -231,6 +231,16 @@ fn unit_option(unit: &str) -> Option<String> {
     (!unit.is_empty()).then(|| unit.to_owned())
 }
 
+/// A Real variable's kind with no range; `unit` `""` means dimensionless.
+fn real_kind(unit: &str, start: Option<f64>) -> VariableKind {
+    VariableKind::Real {
+        unit: unit_option(unit),
+        start,
+        min: None,
+        max: None,
+    }
+}
+
 impl Variable {
     fn new(
         name: &str,
@@ -259,12 +269,7 @@ impl Variable {
         unit: &str,
         start: f64,
     ) -> Self {
-        let kind = VariableKind::Real {
-            unit: unit_option(unit),
-            start: Some(start),
-            min: None,
-            max: None,
-        };
+        let kind = real_kind(unit, Some(start));
         Self::new(
             name,
             value_reference,
@@ -282,12 +287,7 @@ impl Variable {
         description: &str,
         unit: &str,
     ) -> Self {
-        let kind = VariableKind::Real {
-            unit: unit_option(unit),
-            start: None,
-            min: None,
-            max: None,
-        };
+        let kind = real_kind(unit, None);
         Self::new(
             name,
             value_reference,
@@ -306,12 +306,7 @@ impl Variable {
         unit: &str,
         start: f64,
     ) -> Self {
-        let kind = VariableKind::Real {
-            unit: unit_option(unit),
-            start: Some(start),
-            min: None,
-            max: None,
-        };
+        let kind = real_kind(unit, Some(start));
         Self::new(
             name,
             value_reference,
