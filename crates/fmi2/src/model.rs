@@ -241,6 +241,15 @@ fn real_kind(unit: &str, start: Option<f64>) -> VariableKind {
     }
 }
 
+/// An Integer with no range (set one with [`Variable::with_integer_range`]).
+fn integer_kind(start: Option<i32>) -> VariableKind {
+    VariableKind::Integer {
+        start,
+        min: None,
+        max: None,
+    }
+}
+
 impl Variable {
     fn new(
         name: &str,
@@ -324,11 +333,7 @@ impl Variable {
         description: &str,
         start: i32,
     ) -> Self {
-        let kind = VariableKind::Integer {
-            start: Some(start),
-            min: None,
-            max: None,
-        };
+        let kind = integer_kind(Some(start));
         Self::new(
             name,
             value_reference,
@@ -341,11 +346,7 @@ impl Variable {
 
     /// A discrete Integer output computed by the model.
     pub fn integer_output(name: &str, value_reference: ValueReference, description: &str) -> Self {
-        let kind = VariableKind::Integer {
-            start: None,
-            min: None,
-            max: None,
-        };
+        let kind = integer_kind(None);
         Self::new(
             name,
             value_reference,
@@ -363,11 +364,7 @@ impl Variable {
         description: &str,
         start: i32,
     ) -> Self {
-        let kind = VariableKind::Integer {
-            start: Some(start),
-            min: None,
-            max: None,
-        };
+        let kind = integer_kind(Some(start));
         Self::new(
             name,
             value_reference,
