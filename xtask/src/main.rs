@@ -7,10 +7,12 @@
 //!   fmpy tests in `.venv`, and the C harness under valgrind — closing with one
 //!   `N passed, M failed` line.
 //! - `cargo xtask test-c`: packaging and the C harness only.
+//! - `cargo xtask peer`: our LBM kernel against lbmpy's, back to back (`results/cfd/peer_lbmpy.md`).
 
 mod docs;
 mod fmu;
 mod header;
+mod peer;
 mod run;
 mod test_all;
 
@@ -43,6 +45,7 @@ fn main() -> Result<()> {
         "header" => header::write(),
         "test" => test_all::run(),
         "test-c" => test_all::run_c(),
-        _ => bail!("usage: cargo xtask fmu | header | test | test-c"),
+        "peer" => peer::run(),
+        _ => bail!("usage: cargo xtask fmu | header | test | test-c | peer"),
     }
 }
