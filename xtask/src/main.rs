@@ -7,7 +7,8 @@
 //!   fmpy tests in `.venv`, and the C harness under valgrind — closing with one
 //!   `N passed, M failed` line.
 //! - `cargo xtask test-c`: packaging and the C harness only.
-//! - `cargo xtask peer`: our LBM kernel against lbmpy's, back to back (`results/cfd/peer_lbmpy.md`).
+//! - `cargo xtask peer [--render]`: our LBM kernel against lbmpy's, back to back
+//!   (`results/cfd/peer_lbmpy.md`).
 
 mod docs;
 mod fmu;
@@ -45,7 +46,7 @@ fn main() -> Result<()> {
         "header" => header::write(),
         "test" => test_all::run(),
         "test-c" => test_all::run_c(),
-        "peer" => peer::run(),
-        _ => bail!("usage: cargo xtask fmu | header | test | test-c | peer"),
+        "peer" => peer::run(&std::env::args().skip(2).collect::<Vec<_>>()),
+        _ => bail!("usage: cargo xtask fmu | header | test | test-c | peer [--render]"),
     }
 }

@@ -1,4 +1,4 @@
-//! `cargo xtask peer`: our D3Q19 kernel against lbmpy's generated one, back to back.
+//! `cargo xtask peer [--render]`: our D3Q19 kernel against lbmpy's generated one, back to back.
 //!
 //! Issue 7 asks for ≥ 1.4× the MLUPS of lbmpy's D3Q19 SRT kernel
 //! (`../shared/peers/lbmpy_bench.py`, kept outside the repository and referenced, not copied),
@@ -13,7 +13,8 @@
 //!    variants), `aquafmu bench lbm --json`, and the peer again (pass B: 2 threads, the
 //!    acceptance case), so that drift of the machine between the two shows;
 //! 4. writes the raw record to `results/cfd/peer_lbmpy/<UTC time>.json` and regenerates
-//!    `results/cfd/peer_lbmpy.md` from every record there (latest in full, older ones as history).
+//!    `results/cfd/peer_lbmpy.md` from every record there (latest in full, older ones as history;
+//!    `--render` does only this).
 //!
 //! The peer's figure for a precision and thread count is its best variant in its better pass,
 //! so the ratio errs in the peer's favour. Every figure is a median of timed blocks.
@@ -21,6 +22,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
@@ -106,6 +108,9 @@ struct Comparison {
 #[derive(Serialize, Deserialize)]
 struct LoadMark {
     at: String,
+    /// Seconds since the run started (absent in the first record).
+    #[serde(default)]
+    elapsed_s: Option<f64>,
     load_1min: f64,
 }
 
@@ -117,6 +122,8 @@ struct Record {
     /// Uncommitted changes under `crates/lbm` when the binary was built.
     lbm_dirty: bool,
     cpu: String,
+    /// Logical cores of the machine (above this, the load average means time-slicing).
+    cores: usize,
     cells: usize,
     peer_steps: usize,
     peer_reps: usize,
@@ -128,9 +135,21 @@ struct Record {
     checks: Vec<PeerCheck>,
 }
 
-/// Runs the comparison and writes the record and the table.
-pub fn run() -> Result<()> {
+/// Runs the comparison and writes the record and the table; with `--render`, only
+/// regenerates the table from the records already there.
+pub fn run(args: &[String]) -> Result<()> {
     let root = workspace_root();
+    let records_dir = root.join("results/cfd/peer_lbmpy");
+    let table = root.join("results/cfd/peer_lbmpy.md");
+    match args {
+        [] => {}
+        [flag] if flag == "--render" => {
+            std::fs::write(&table, render(&read_records(&records_dir)?))?;
+            println!("wrote {}", table.display());
+            return Ok(());
+        }
+        _ => bail!("usage: cargo xtask peer [--render]"),
+    }
     let script = root.join("../shared/peers/lbmpy_bench.py");
     if !script.is_file() {
         bail!("the peer script {} is missing", script.display());
@@ -160,7 +179,9 @@ pub fn run() -> Result<()> {
     .trim()
     .is_empty();
 
-    let mut load = vec![load_mark("start")?];
+    let started = Instant::now();
+    let mark = |at: &str| load_mark(at, started.elapsed().as_secs_f64());
+    let mut load = vec![mark("start")?];
     let mut checks = Vec::new();
     for precision in PRECISIONS {
         for (variant, flags) in VARIANTS {
@@ -169,20 +190,20 @@ pub fn run() -> Result<()> {
             }
         }
     }
-    load.push(load_mark("after checks")?);
+    load.push(mark("after checks")?);
     let mut peer_runs = Vec::new();
     for threads in [2, 1] {
         peer.pass("A", threads, &mut peer_runs)?;
     }
-    load.push(load_mark("after peer pass A")?);
+    load.push(mark("after peer pass A")?);
     eprintln!("aquafmu bench lbm --json");
     let bench: serde_json::Value = serde_json::from_str(&output(
         Command::new(&binary).args(["bench", "lbm", "--json"]),
     )?)
     .context("parsing `aquafmu bench lbm --json`")?;
-    load.push(load_mark("after ours")?);
+    load.push(mark("after ours")?);
     peer.pass("B", 2, &mut peer_runs)?;
-    load.push(load_mark("after peer pass B")?);
+    load.push(mark("after peer pass B")?);
 
     let ours = our_cases(&bench, CELLS)?;
     let stream_triad_gbs_by_threads = serde_json::from_value(
@@ -197,6 +218,7 @@ pub fn run() -> Result<()> {
         commit,
         lbm_dirty,
         cpu: cpu_model(),
+        cores: std::thread::available_parallelism().map_or(1, usize::from),
         cells: CELLS,
         peer_steps: PEER_STEPS,
         peer_reps: PEER_REPS,
@@ -207,12 +229,10 @@ pub fn run() -> Result<()> {
         checks,
     };
 
-    let records_dir = root.join("results/cfd/peer_lbmpy");
     std::fs::create_dir_all(&records_dir)?;
     let file = records_dir.join(format!("{}.json", record.date_utc.replace(':', "")));
     std::fs::write(&file, serde_json::to_string_pretty(&record)? + "\n")?;
     let records = read_records(&records_dir)?;
-    let table = root.join("results/cfd/peer_lbmpy.md");
     std::fs::write(&table, render(&records))?;
     for c in &record.comparison {
         println!(
@@ -437,7 +457,7 @@ fn compare(peer: &[PeerRun], ours: &[OurCase]) -> Result<Vec<Comparison>> {
     Ok(out)
 }
 
-fn load_mark(at: &str) -> Result<LoadMark> {
+fn load_mark(at: &str, elapsed_s: f64) -> Result<LoadMark> {
     let loadavg = std::fs::read_to_string("/proc/loadavg").context("reading /proc/loadavg")?;
     let load_1min = loadavg
         .split_whitespace()
@@ -446,6 +466,7 @@ fn load_mark(at: &str) -> Result<LoadMark> {
         .context("unexpected /proc/loadavg")?;
     Ok(LoadMark {
         at: at.into(),
+        elapsed_s: Some(elapsed_s),
         load_1min,
     })
 }
@@ -516,15 +537,36 @@ fn render(records: &[Record]) -> String {
     let load: Vec<String> = latest
         .load
         .iter()
-        .map(|l| format!("{:.2} {}", l.load_1min, l.at))
+        .map(|l| match l.elapsed_s {
+            Some(t) => format!("{:.2} {} ({t:.0} s)", l.load_1min, l.at),
+            None => format!("{:.2} {}", l.load_1min, l.at),
+        })
         .collect();
     let _ = writeln!(
         md,
-        "CPU: {}. STREAM triad: {}. Load average (1 min, 2 cores): {}.\n",
+        "CPU: {}. STREAM triad: {}. Load average (1 min, {} cores): {}.\n",
         latest.cpu,
         triad.join(", "),
+        latest.cores,
         load.join(", ")
     );
+    let cores = latest.cores as f64;
+    let busiest = latest.load.iter().map(|l| l.load_1min).fold(0.0, f64::max);
+    let sliced = latest
+        .peer
+        .iter()
+        .filter(|p| p.cpu_per_wall < 0.9 * p.threads as f64)
+        .count();
+    if busiest > cores || sliced > 0 {
+        let _ = writeln!(
+            md,
+            "**Loaded machine**: load average up to {busiest:.1} on {cores} cores, {sliced} of \
+             {} peer runs time-sliced (cpu/wall < 0.9 × threads). Every figure here is lowered by \
+             the neighbours, the triad too (so percentages of the roofline can exceed 100 %); \
+             only the ratio is meaningful, and only roughly.\n",
+            latest.peer.len()
+        );
+    }
     let _ = writeln!(
         md,
         "| {n}³ | threads | lbmpy MLUPS (variant, pass) | lbmpy % roofline | ours MLUPS | ours % roofline | ours ÷ lbmpy (target ≥ {TARGET_RATIO}) |\n\
