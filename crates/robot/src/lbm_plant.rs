@@ -34,7 +34,7 @@ use serde::{Deserialize, Serialize};
 use crate::allocation::{Allocation, ThrusterLayout, DEFAULT_THRUST_MAX};
 use crate::body::{yaw_inertia, MASS};
 use crate::geometry::{RobotDimensions, Surface};
-use crate::rigid_body::{BodyState, Inertia, RigidBody};
+use crate::rigid_body::{BodyState, Inertia, Phase, RigidBody};
 use crate::surrogate::{measure, Measurement, NoiseStd};
 use crate::RobotError;
 
@@ -573,6 +573,16 @@ impl LbmPlant {
     /// time advances by exactly `h` while the body's time is that of the last lattice step
     /// (they differ by less than Δt/2). On error the plant must be discarded or restored.
     pub fn advance(&mut self, h: f64) -> Result<(), RobotError> {
+        self.advance_observed(h, &mut |_| {})
+    }
+
+    /// [`Self::advance`], calling `enter` as each [`Phase`] of every lattice step begins
+    /// (see [`RigidBody::step_observed`]; the plant's bookkeeping counts as [`Phase::Body`]).
+    pub fn advance_observed(
+        &mut self,
+        h: f64,
+        enter: &mut impl FnMut(Phase),
+    ) -> Result<(), RobotError> {
         if !(h.is_finite() && h > 0.0) {
             return Err(RobotError::InvalidParameter {
                 name: "communicationStepSize",
@@ -589,9 +599,9 @@ impl LbmPlant {
         for _ in 0..steps {
             let (s, c) = self.scalars.body.heading.sin_cos();
             let thrust = [c * tau.x - s * tau.y, s * tau.x + c * tau.y, tau.z];
-            let loads = self
-                .body
-                .step(&mut self.fluid, &mut self.scalars.body, thrust)?;
+            let loads =
+                self.body
+                    .step_observed(&mut self.fluid, &mut self.scalars.body, thrust, enter)?;
             for (total, load) in sum.iter_mut().zip(loads.hydrodynamic) {
                 *total += load;
             }

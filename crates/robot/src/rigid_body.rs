@@ -32,13 +32,24 @@
 //!   horizontal velocity. This module interpolates `u*_k` itself (the same kernel and node
 //!   rules as the solver) and treats `F_IB` implicitly;
 //! - `P_V` is summed from the lattice itself (smoothed volume fraction, see
-//!   [`RigidBody::enclosed_momentum`]) and its change over the previous step is used, lagged.
+//!   [`RigidBody::enclosed_momentum`]) and its change is used lagged, as the centred
+//!   difference over the last two steps.
 //!
 //! Per lattice step:
 //!
 //! ```text
-//! (M_b + Δt K) q^{n+1} = M_b q^n + Δt (T + A) + (P_V^n - P_V^{n-1})
+//! (M_b + Δt K) q^{n+1} = M_b q^n + Δt (T + A) + (P_V^n - P_V^{n-2}) / 2
 //! ```
+//!
+//! Why two steps: the one-step difference `P_V^n - P_V^{n-1}` feeds back at the period-two
+//! (Nyquist) frequency, where the lattice's enclosed fluid answers the forcing late (pressure
+//! crosses the body at the lattice sound speed in several steps). The robot's enclosed fluid
+//! has a yaw inertia `ρJ` = 0.105 kg·m², against the body's 0.0603 (yaw density ratio 0.57,
+//! the housings at 0.2 m carry a third of it): with the one-step difference its yaw and sway
+//! rattled at ±0.44 rad/s from step to step (bounded, so it looked like noise), and the
+//! energy that radiated doubled the drag the free robot felt at 0.05 m/s. The centred
+//! difference is the same rate for anything slower than a few steps and is blind to the
+//! period-two mode (`tests/released_robot.rs`).
 //!
 //! The left-hand matrix is positive definite for any mass, and the markers then get the
 //! velocities of `q^{n+1}`; the solver's returned reaction equals `A - K q^{n+1}` to
@@ -47,7 +58,7 @@
 //! terminal speed the thrust balances the IB reaction, and a towed body at that speed feels
 //! that drag within 10 % (`tests/released_sphere.rs`). The
 //! momentum of body plus exterior fluid, `m q + P_lattice - P_V`, changes by the thrust only,
-//! up to the one-step lag of `P_V`.
+//! up to the lag of `P_V`.
 //!
 //! The coupled body uses one forcing pass (multi-direct forcing would not be affine in the
 //! way used here); the characterisation runs use the same setting, so the identified damping
@@ -86,9 +97,10 @@ pub struct BodyState {
     pub heading: f64,
     /// `q = [V_x, V_y, r]`: velocity in the fluid frame, m/s, and yaw rate, rad/s.
     pub velocity: [f64; 3],
-    /// The enclosed fluid's momentum `[P_x, P_y, L_z]` at the start of the last step
-    /// (kg·m/s, kg·m²/s), for the lagged internal-fluid correction; `None` before the first.
-    pub enclosed_momentum: Option<[f64; 3]>,
+    /// The enclosed fluid's momentum `[P_x, P_y, L_z]` at the start of the last two steps
+    /// (last first; kg·m/s, kg·m²/s), for the lagged internal-fluid correction; `None`
+    /// before the first step.
+    pub enclosed_momentum: Option<[[f64; 3]; 2]>,
 }
 
 impl BodyState {
@@ -107,6 +119,19 @@ pub struct StepLoads {
     pub immersed_boundary: [f64; 3],
     /// The hydrodynamic load on the body: the reaction plus the enclosed-fluid correction.
     pub hydrodynamic: [f64; 3],
+}
+
+/// The parts of a coupled lattice step, announced to a caller that times them (the robot
+/// crate keeps no clock): see [`RigidBody::step_observed`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Marker placement and sampling, the enclosed-fluid sum, the implicit body solve and the
+    /// direct forcing (`lbm::ImmersedBoundary::apply`).
+    ImmersedBoundary,
+    /// The lattice's stream-collide step.
+    Fluid,
+    /// The body update and the caller's bookkeeping until the next step.
+    Body,
 }
 
 /// A rigid body coupled to a fluid through its marker surface.
@@ -206,14 +231,29 @@ impl RigidBody {
         state: &mut BodyState,
         thrust: [f64; 3],
     ) -> Result<StepLoads, RobotError> {
+        self.step_observed(fluid, state, thrust, &mut |_| {})
+    }
+
+    /// [`Self::step`], calling `enter` as each [`Phase`] begins (in the order immersed
+    /// boundary, fluid, body), so that a benchmark can time the phases of the real step.
+    pub fn step_observed<R: Real>(
+        &mut self,
+        fluid: &mut Fluid<R>,
+        state: &mut BodyState,
+        thrust: [f64; 3],
+        enter: &mut impl FnMut(Phase),
+    ) -> Result<StepLoads, RobotError> {
+        enter(Phase::ImmersedBoundary);
         let units = *fluid.units();
         let dt = units.dt;
         self.place(state);
         self.sample(fluid);
         let (k, a) = self.linear_response(state, units.dx, dt);
         let enclosed = Vector3::from(self.enclosed_momentum(fluid, state));
-        let previous = state.enclosed_momentum.map_or(enclosed, Vector3::from);
-        let correction = enclosed - previous;
+        let [last, before_last] = state
+            .enclosed_momentum
+            .map_or([enclosed; 2], |p| p.map(Vector3::from));
+        let correction = 0.5 * (enclosed - before_last);
         let m_b = Vector3::new(
             self.inertia.mass,
             self.inertia.mass,
@@ -230,13 +270,15 @@ impl RigidBody {
         let q: [f64; 3] = q_new.into();
         self.set_marker_velocities(state, q);
         let load = self.ib.apply(fluid, &self.markers, state.position)?;
+        enter(Phase::Fluid);
         fluid.step()?;
+        enter(Phase::Body);
         let reaction = [load.force[0], load.force[1], load.torque[2]];
         state.velocity = q;
         state.position[0] += dt * q[0];
         state.position[1] += dt * q[1];
         state.heading += dt * q[2];
-        state.enclosed_momentum = Some(enclosed.into());
+        state.enclosed_momentum = Some([enclosed.into(), last.into()]);
         Ok(StepLoads {
             immersed_boundary: reaction,
             hydrodynamic: core::array::from_fn(|i| reaction[i] + correction[i] / dt),

@@ -1,76 +1,130 @@
-//! `aquafmu bench plant`: real-time factor of the IB-LBM plant at Δx = 0.05 m.
+//! `aquafmu bench plant`: real-time factor of the IB-LBM plant at Δx = 0.05 m and the share
+//! of its time spent in the immersed boundary.
 //!
 //! The experiments' domain (5 m square plus 0.5 m margins, 1 m deep: 120 × 120 × 20 cells),
 //! the robot under a 2 N surge command in a (0.1, 0.1) m/s current, stepped with the
 //! controller's 0.1 s communication step after a 1 s warm-up. The real-time factor is
-//! simulated seconds per wall second; the immersed-boundary share is one minus the ratio of
-//! the bare lattice's step time (same configuration, no body) to the plant's step time.
-//! Target: RTF ≥ 1 on 2 cores (the machine is shared: the load average is reported).
+//! simulated seconds per wall second (the total, and the median over the communication steps,
+//! which neighbours on the shared machine disturb less). The phases are timed inside the real
+//! plant step ([`LbmPlant::advance_observed`] announces them, this clock times them): the
+//! immersed boundary (marker sampling, enclosed-fluid sum, implicit body solve, direct
+//! forcing), the lattice step, and the rest (body update, bookkeeping, measurement).
+//! Target: RTF ≥ 1 on 2 cores, ≥ 2 with an IB share ≤ 15 % (issue 7); the machine is shared,
+//! so the load average is reported.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-use lbm::Fluid;
 use nalgebra::{Vector2, Vector3};
-use robot::lbm_plant::{LbmPlant, LbmPlantConfig};
+use robot::lbm_plant::{LbmPlant, LbmPlantConfig, LATTICE_SPEED};
+use robot::rigid_body::Phase;
 use serde::Serialize;
 
 const DX: f64 = 0.05;
 const STEP: f64 = 0.1;
+const WARM_UP_STEPS: usize = 10;
+const TIMED_STEPS: usize = 30;
 
 #[derive(Serialize)]
 struct Report {
     dx: f64,
     cells: usize,
+    /// Simulated over wall seconds, all timed steps.
     realtime_factor: f64,
+    /// Simulated over wall seconds of the median communication step.
+    realtime_factor_median: f64,
+    /// Share of the wall time in the immersed-boundary phase.
     ib_share: f64,
+    /// Share of the wall time in the lattice step.
+    fluid_share: f64,
     lattice_dt_s: f64,
+    max_speed_m_s: f64,
+    lattice_speed: f64,
+    lattice_steps: u64,
     simulated_s: f64,
     wall_s: f64,
+    /// Lattice updates per second of the whole plant step.
     mlups: f64,
+    /// Lattice updates per second of the lattice step alone.
+    fluid_mlups: f64,
+    ib_us_per_step: f64,
     markers: usize,
     threads: usize,
     load_average: Option<f64>,
+}
+
+/// Accumulates wall time per [`Phase`] from the plant's phase announcements.
+struct PhaseClock {
+    current: Option<(Phase, Instant)>,
+    immersed_boundary: Duration,
+    fluid: Duration,
+}
+
+impl PhaseClock {
+    fn new() -> Self {
+        Self {
+            current: None,
+            immersed_boundary: Duration::ZERO,
+            fluid: Duration::ZERO,
+        }
+    }
+
+    fn enter(&mut self, next: Option<Phase>) {
+        let now = Instant::now();
+        match self.current {
+            Some((Phase::ImmersedBoundary, since)) => self.immersed_boundary += now - since,
+            Some((Phase::Fluid, since)) => self.fluid += now - since,
+            Some((Phase::Body, _)) | None => {}
+        }
+        self.current = next.map(|p| (p, now));
+    }
 }
 
 /// Runs `aquafmu bench plant`.
 pub fn run(json: bool) -> anyhow::Result<()> {
     let config = LbmPlantConfig::experiments(DX);
     let cells: usize = config.cells().iter().product();
+    let max_speed = config.max_speed;
     let mut plant = LbmPlant::new(config, 0.0)?;
     plant.set_command(Vector3::new(2.0, 0.0, 0.0));
     plant.set_current(Vector2::new(0.1, 0.1))?;
-    for _ in 0..10 {
+    for _ in 0..WARM_UP_STEPS {
         plant.advance(STEP)?;
     }
-    let simulated = 3.0;
     let steps_before = plant.scalars().lattice_steps;
+    let mut clock = PhaseClock::new();
+    let mut step_walls = Vec::with_capacity(TIMED_STEPS);
     let start = Instant::now();
-    for _ in 0..(simulated / STEP).round() as usize {
-        plant.advance(STEP)?;
+    for _ in 0..TIMED_STEPS {
+        let t0 = Instant::now();
+        plant.advance_observed(STEP, &mut |phase| clock.enter(Some(phase)))?;
+        clock.enter(None);
+        step_walls.push(t0.elapsed().as_secs_f64());
     }
     let wall = start.elapsed().as_secs_f64();
+    step_walls.sort_by(f64::total_cmp);
+    let median_step = step_walls[step_walls.len() / 2];
     let lattice_steps = plant.scalars().lattice_steps - steps_before;
-    let plant_step = wall / lattice_steps as f64;
-
-    let mut bare = Fluid::<f32>::new(plant.fluid().config().clone())?;
-    bare.initialise(|_| [0.1, 0.1, 0.0]);
-    bare.step()?;
-    let start = Instant::now();
-    let bare_steps = lattice_steps.min(100);
-    for _ in 0..bare_steps {
-        bare.step()?;
-    }
-    let bare_step = start.elapsed().as_secs_f64() / bare_steps as f64;
+    let simulated = TIMED_STEPS as f64 * STEP;
+    let ib = clock.immersed_boundary.as_secs_f64();
+    let fluid = clock.fluid.as_secs_f64();
+    let updates = cells as f64 * lattice_steps as f64;
 
     let report = Report {
         dx: DX,
         cells,
         realtime_factor: simulated / wall,
-        ib_share: (1.0 - bare_step / plant_step).max(0.0),
+        realtime_factor_median: STEP / median_step,
+        ib_share: ib / wall,
+        fluid_share: fluid / wall,
         lattice_dt_s: plant.dt(),
+        max_speed_m_s: max_speed,
+        lattice_speed: LATTICE_SPEED,
+        lattice_steps,
         simulated_s: simulated,
         wall_s: wall,
-        mlups: cells as f64 / plant_step / 1e6,
+        mlups: updates / wall / 1e6,
+        fluid_mlups: updates / fluid / 1e6,
+        ib_us_per_step: 1e6 * ib / lattice_steps as f64,
         markers: plant.body().markers().len(),
         threads: rayon::current_num_threads(),
         load_average: super::load_average(),
@@ -79,19 +133,33 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(&report)?);
     } else {
         println!(
-            "IB-LBM plant, dx = {} m, {} cells, {} markers, lattice dt = {:.4} s, {} threads",
-            report.dx, report.cells, report.markers, report.lattice_dt_s, report.threads
+            "IB-LBM plant, dx = {} m, {} cells, {} markers, lattice dt = {:.4} s (U = {} m/s at u_lat = {}), {} threads",
+            report.dx,
+            report.cells,
+            report.markers,
+            report.lattice_dt_s,
+            report.max_speed_m_s,
+            report.lattice_speed,
+            report.threads
         );
         println!(
-            "real-time factor {:.3} ({} s simulated in {:.1} s wall, {:.1} MLUPS), immersed-boundary share {:.1} %",
+            "real-time factor {:.3} (median step {:.3}; {} s simulated in {:.1} s wall, {} lattice steps)",
             report.realtime_factor,
+            report.realtime_factor_median,
             report.simulated_s,
             report.wall_s,
-            report.mlups,
-            100.0 * report.ib_share
+            report.lattice_steps
+        );
+        println!(
+            "immersed boundary {:.1} % ({:.0} us per step), lattice step {:.1} % ({:.1} MLUPS alone, {:.1} MLUPS for the plant)",
+            100.0 * report.ib_share,
+            report.ib_us_per_step,
+            100.0 * report.fluid_share,
+            report.fluid_mlups,
+            report.mlups
         );
         if let Some(load) = report.load_average {
-            println!("load average {load:.2} (target RTF >= 1 on 2 idle cores)");
+            println!("load average {load:.2} (target RTF >= 1, issue 7: >= 2 and IB <= 15 %, on 2 idle cores)");
         }
     }
     Ok(())
