@@ -1,31 +1,45 @@
 //! The lattice: populations, boundaries, the fused stream-collide step.
 //!
-//! # Memory layout and streaming
+//! # Memory layout and streaming (AA pattern, one lattice)
 //!
-//! Two lattices (`src`, `dst`) in a plane-blocked structure of arrays: index
-//! `((z · 19 + q) · ny + y) · nx + x`. Within a `z` plane each direction is a contiguous
-//! `nx · ny` array, so a thread owns whole planes of `dst` (rayon over `z` planes, safe
-//! disjoint `&mut` chunks) and reads `src` freely.
+//! One array of populations, plane-blocked structure of arrays padded with a one-cell halo on
+//! every side: index `((z' · 19 + q) · ny' + y') · nx' + x'` with `x' = x + 1`, `nx' = nx + 2`
+//! (same for y, z). A *slot-plane* is the contiguous `nx' · ny'` array of one direction `q` in
+//! one padded plane `z'`.
 //!
-//! One step is a fused *pull*: cell `x` gathers `g_q(x) = src_q(x - c_q)` (streaming), collides
-//! and writes `dst_q(x)`; then the lattices swap. Between steps `src` holds post-collision
-//! populations. Interior rows run a fast path: 19 shifted row slices, processed in blocks of
-//! [`BLOCK`] cells copied to a local array (no aliasing, so the collision vectorises), with no
-//! per-cell branch. Cells at the ends of a row, rows touching a non-periodic face or a solid
-//! cell go through one general gather that applies the boundary conditions.
+//! Streaming is in place, alternating two access patterns (Bailey et al. 2009, "AA"):
+//! - **even step** (`steps` even before it): cell `x` reads `f_q` from its own slot `q`,
+//!   collides and writes `f*_q` into its own slot `q̄`: purely local;
+//! - **odd step**: cell `x` reads the incoming `f_q` from slot `q̄` at `x - c_q` (where the even
+//!   step's neighbour left it), collides and writes `f*_q` into slot `q` at `x + c_q`, where
+//!   the next even step finds it.
+//!
+//! In both, the 19 locations a cell reads are the 19 it writes, and no two cells share one, so
+//! the step needs one lattice and no write-allocate traffic. Threads: an even-step task owns
+//! the 19 slot-planes of its `z` plane; an odd-step task for plane `z` owns the slot-planes
+//! `(q, z + c_qz)`, each of which has exactly one owner; the `&mut` slot-planes are handed out
+//! by moving them, so the crate needs no `unsafe`. Every fluid cell runs the same kernel: 19
+//! row slices, [`BLOCK`] cells at a time copied to a local array (no aliasing), a per-cell
+//! collision loop that LLVM vectorises, compiled for AVX-512, AVX2 or SSE2 at run time
+//! ([`pulp::Arch::dispatch`]).
 //!
 //! # Boundaries (pull form, link-wise, walls half-way between nodes)
 //!
 //! A node `(i, j, k)` sits at `(i, j, k) Δx`; a wall on a face is half a cell outside the last
-//! node. For an incoming population whose source `x - c_q` lies outside:
+//! node. For an incoming population whose source `x - c_q` lies outside, `f*` denoting the
+//! post-collision populations of the previous step:
 //! - periodic: wrap;
-//! - no-slip: half-way bounce-back, `g_q(x) = src_q̄(x)`;
-//! - velocity: bounce-back with a moving wall, `g_q(x) = src_q̄(x) + 6 w_q ρ₀ c_q·u_w`;
+//! - no-slip: half-way bounce-back, `g_q(x) = f*_q̄(x)`;
+//! - velocity: bounce-back with a moving wall, `g_q(x) = f*_q̄(x) + 6 w_q ρ₀ c_q·u_w`;
 //! - free-slip: specular reflection, the component normal to the face flips:
-//!   `g_q(x) = src_q'(x - c_q + (c_q·n) n)`;
+//!   `g_q(x) = f*_q'(x - c_q + (c_q·n) n)`;
 //! - outflow: zero gradient, the source coordinate is clamped into the domain.
 //!
-//! Solid cells (optional mask) are bounced back from like no-slip walls.
+//! Solid cells (optional mask) are bounced back from like no-slip walls; a wall beats the
+//! other rules on a diagonal link. Each such *link* (fluid cell, direction whose source is a
+//! halo or solid cell) is precomputed once; between steps a serial pass writes its value
+//! where the next step reads it: after an even step into the halo location the odd step
+//! reads, after an odd step into the cell's own slot.
 
 use rayon::prelude::*;
 
@@ -34,7 +48,10 @@ use crate::lattice::{opposite, C, Q, W};
 use crate::{Divergence, LbmError, Real, Units};
 
 /// Cells per block of the fast path.
-pub const BLOCK: usize = 8;
+pub const BLOCK: usize = 32;
+
+/// Marks a link without a wall term.
+const NO_TERM: u16 = u16::MAX;
 
 /// Boundary condition on one face of the box.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -147,25 +164,6 @@ impl Fields {
     }
 }
 
-/// A D3Q19 lattice with storage precision `R`.
-pub struct Fluid<R: Real> {
-    config: FluidConfig,
-    src: Vec<R>,
-    dst: Vec<R>,
-    /// Force density field (lattice units), layout `((z · 3 + c) · ny + y) · nx + x`.
-    force: Vec<R>,
-    /// Rows `(z · ny + y)` whose force field may be non-zero.
-    force_rows: Vec<bool>,
-    solid: Vec<bool>,
-    /// Rows that need the general (boundary-aware) path.
-    general_rows: Vec<bool>,
-    tau: f64,
-    body: [R; 3],
-    inlet: [[f64; 3]; 6],
-    steps: u64,
-    sponge: SpongeProfile<R>,
-}
-
 /// The sponge precomputed: σ per coordinate along each axis and the target equilibrium.
 #[derive(Debug, Clone, Default)]
 struct SpongeProfile<R> {
@@ -223,16 +221,97 @@ impl<R: Real> SpongeProfile<R> {
     }
 }
 
-/// Read-only context of one step, shared by the threads.
-struct StepCtx<'a, R: Real> {
+/// A D3Q19 lattice with storage precision `R`.
+pub struct Fluid<R: Real> {
+    config: FluidConfig,
+    grid: Grid,
+    /// The populations, padded, layout of the module docs.
+    f: Vec<R>,
+    /// Force density field (lattice units), layout `((z · 3 + c) · ny + y) · nx + x`.
+    force: Vec<R>,
+    /// Rows `(z · ny + y)` whose force field may be non-zero.
+    force_rows: Vec<bool>,
+    solid: Vec<bool>,
+    /// Runs of fluid cells `(x0, len)` of row `r` = `spans[span_start[r]..span_start[r + 1]]`.
+    spans: Vec<(usize, usize)>,
+    span_start: Vec<usize>,
+    links: Vec<Link>,
+    /// `6 w_q c_q·u_w` per face and direction (lattice units), index `face · Q + q`.
+    wall_terms: Vec<R>,
+    tau: f64,
+    body: [R; 3],
+    inlet: [[f64; 3]; 6],
+    steps: u64,
+    sponge: SpongeProfile<R>,
+    /// Set by a step that diverged: the lattice refuses to step until initialised or restored.
+    diverged: Option<LbmError>,
+}
+
+/// The padded geometry.
+#[derive(Debug, Clone, Copy)]
+struct Grid {
     size: [usize; 3],
-    faces: &'a Faces,
-    inlet: &'a [[f64; 3]; 6],
-    src: &'a [R],
+    /// Padded row length `nx + 2`.
+    px: usize,
+    /// Padded rows per slot-plane `ny + 2`.
+    py: usize,
+}
+
+impl Grid {
+    fn new(size: [usize; 3]) -> Self {
+        Self {
+            size,
+            px: size[0] + 2,
+            py: size[1] + 2,
+        }
+    }
+
+    /// Length of one slot-plane.
+    fn slot_plane(&self) -> usize {
+        self.px * self.py
+    }
+
+    /// Index of direction `q` at domain coordinates `p` (each in `-1 ..= n`).
+    #[inline(always)]
+    fn at(&self, q: usize, p: [i64; 3]) -> usize {
+        let [x, y, z] = p.map(|c| (c + 1) as usize);
+        ((z * Q + q) * self.py + y) * self.px + x
+    }
+}
+
+/// Domain coordinates as signed integers.
+#[inline(always)]
+fn signed(cell: [usize; 3]) -> [i64; 3] {
+    cell.map(|c| c as i64)
+}
+
+/// `p + k c_q`.
+#[inline(always)]
+fn shifted(p: [i64; 3], q: usize, k: i64) -> [i64; 3] {
+    core::array::from_fn(|a| p[a] + k * i64::from(C[q][a]))
+}
+
+/// A boundary link: the incoming population `q` of a fluid cell whose source `x - c_q` is a
+/// halo or solid cell. Values are copied from `*_src` to `*_dst` (plus the wall term):
+/// `pre` after an even step (into the halo location the odd step reads), `post` after an odd
+/// step (into the cell's own slot the even step reads).
+#[derive(Debug, Clone, Copy)]
+struct Link {
+    pre_dst: u32,
+    pre_src: u32,
+    post_dst: u32,
+    post_src: u32,
+    /// Index into the wall terms, or [`NO_TERM`].
+    term: u16,
+}
+
+/// Read-only context of one sweep, shared by the threads.
+struct StepCtx<'a, R: Real> {
+    grid: Grid,
     force: &'a [R],
     force_rows: &'a [bool],
-    solid: &'a [bool],
-    general_rows: &'a [bool],
+    spans: &'a [(usize, usize)],
+    span_start: &'a [usize],
     body: [R; 3],
     has_body: bool,
     params: KernelParams<R>,
@@ -249,13 +328,17 @@ impl<R: Real> Fluid<R> {
                 config.size
             )));
         }
+        let too_large =
+            || LbmError::InvalidParameter(format!("lattice {:?} too large", config.size));
         let cells = nx
             .checked_mul(ny)
             .and_then(|v| v.checked_mul(nz))
-            .filter(|c| c.checked_mul(2 * Q * core::mem::size_of::<R>()).is_some())
-            .ok_or_else(|| {
-                LbmError::InvalidParameter(format!("lattice {:?} too large", config.size))
-            })?;
+            .ok_or_else(too_large)?;
+        let padded = (nx + 2)
+            .checked_mul(ny + 2)
+            .and_then(|v| v.checked_mul((nz + 2) * Q))
+            .filter(|&n| u32::try_from(n).is_ok())
+            .ok_or_else(too_large)?;
         for axis in 0..3 {
             let (lo, hi) = (config.faces[2 * axis], config.faces[2 * axis + 1]);
             if (lo == Boundary::Periodic) != (hi == Boundary::Periodic) {
@@ -292,20 +375,25 @@ impl<R: Real> Fluid<R> {
         }
         let sponge = SpongeProfile::new(config.size, &units, None);
         let mut fluid = Self {
+            grid: Grid::new(config.size),
             sponge,
-            src: vec![R::ZERO; cells * Q],
-            dst: vec![R::ZERO; cells * Q],
+            f: vec![R::ZERO; padded],
             force: vec![R::ZERO; cells * 3],
             force_rows: vec![false; ny * nz],
             solid: Vec::new(),
-            general_rows: vec![false; ny * nz],
+            spans: Vec::new(),
+            span_start: Vec::new(),
+            links: Vec::new(),
+            wall_terms: vec![R::ZERO; 6 * Q],
             tau,
             body,
             inlet,
             steps: 0,
             config,
+            diverged: None,
         };
-        fluid.classify_rows();
+        fluid.update_wall_terms();
+        fluid.classify();
         Ok(fluid)
     }
 
@@ -344,12 +432,6 @@ impl<R: Real> Fluid<R> {
         cell.map(|c| c as f64 * self.config.units.dx)
     }
 
-    #[inline(always)]
-    fn index(&self, x: usize, y: usize, z: usize, q: usize) -> usize {
-        let [nx, ny, _] = self.config.size;
-        ((z * Q + q) * ny + y) * nx + x
-    }
-
     /// Adds absorbing layers (replacing any previous ones).
     pub fn set_sponge(&mut self, sponge: Sponge) -> Result<(), LbmError> {
         if !(sponge.strength > 0.0 && sponge.strength <= 1.0)
@@ -380,7 +462,8 @@ impl<R: Real> Fluid<R> {
         } else {
             Vec::new()
         };
-        self.classify_rows();
+        self.classify();
+        self.apply_links();
     }
 
     /// Whether a cell is solid.
@@ -389,59 +472,125 @@ impl<R: Real> Fluid<R> {
         !self.solid.is_empty() && self.solid[(cell[2] * ny + cell[1]) * nx + cell[0]]
     }
 
-    fn classify_rows(&mut self) {
+    /// Whether domain coordinates `p` name a fluid cell (not halo, not solid).
+    fn is_fluid(&self, p: [i64; 3]) -> bool {
+        let inside = (0..3).all(|a| p[a] >= 0 && (p[a] as usize) < self.config.size[a]);
+        inside && !self.is_solid(p.map(|c| c as usize))
+    }
+
+    /// Fluid spans of every row and the boundary links.
+    fn classify(&mut self) {
         let [nx, ny, nz] = self.config.size;
-        let faces = self.config.faces;
+        self.spans.clear();
+        self.span_start.clear();
+        self.links.clear();
         for z in 0..nz {
             for y in 0..ny {
-                let on_face = (y == 0 && faces[2] != Boundary::Periodic)
-                    || (y + 1 == ny && faces[3] != Boundary::Periodic)
-                    || (z == 0 && faces[4] != Boundary::Periodic)
-                    || (z + 1 == nz && faces[5] != Boundary::Periodic);
-                let mut near_solid = false;
-                if !self.solid.is_empty() {
-                    for dz in -1i64..=1 {
-                        for dy in -1i64..=1 {
-                            let yy = (y as i64 + dy).rem_euclid(ny as i64) as usize;
-                            let zz = (z as i64 + dz).rem_euclid(nz as i64) as usize;
-                            let base = (zz * ny + yy) * nx;
-                            near_solid |= self.solid[base..base + nx].iter().any(|&s| s);
+                self.span_start.push(self.spans.len());
+                let mut x = 0;
+                while x < nx {
+                    if self.is_solid([x, y, z]) {
+                        x += 1;
+                        continue;
+                    }
+                    let x0 = x;
+                    while x < nx && !self.is_solid([x, y, z]) {
+                        x += 1;
+                    }
+                    self.spans.push((x0, x - x0));
+                }
+                for x in 0..nx {
+                    if self.is_solid([x, y, z]) {
+                        continue;
+                    }
+                    let here = signed([x, y, z]);
+                    for q in 1..Q {
+                        if !self.is_fluid(shifted(here, q, -1)) {
+                            let link = self.link([x, y, z], q);
+                            self.links.push(link);
                         }
                     }
                 }
-                self.general_rows[z * ny + y] = on_face || near_solid || nx < 3;
+            }
+        }
+        self.span_start.push(self.spans.len());
+    }
+
+    /// The link of the incoming population `q` at fluid `cell` from the pull rule.
+    fn link(&self, cell: [usize; 3], q: usize) -> Link {
+        let (dir, source, wall) = pull_rule(&self.config.faces, self.config.size, cell, q, |s| {
+            self.is_solid(s)
+        });
+        let (g, here, s) = (&self.grid, signed(cell), signed(source));
+        let index = |i: usize| i as u32; // the array length fits u32 (checked in `new`)
+        Link {
+            pre_dst: index(g.at(opposite(q), shifted(here, q, -1))),
+            pre_src: index(g.at(opposite(dir), s)),
+            post_dst: index(g.at(q, here)),
+            post_src: index(g.at(dir, shifted(s, dir, 1))),
+            term: wall.map_or(NO_TERM, |face| (face * Q + q) as u16),
+        }
+    }
+
+    fn update_wall_terms(&mut self) {
+        for face in 0..6 {
+            let u = self.inlet[face];
+            for q in 0..Q {
+                let cu: f64 = (0..3).map(|a| f64::from(C[q][a]) * u[a]).sum();
+                self.wall_terms[face * Q + q] = R::of(6.0 * W[q] * cu);
             }
         }
     }
 
-    /// Sets every fluid cell to the equilibrium of density ρ₀ and the given velocity [m/s].
+    /// Writes every link's value where the next step reads it (see the module docs).
+    fn apply_links(&mut self) {
+        let odd_next = self.steps % 2 == 1;
+        let f = &mut self.f;
+        for link in &self.links {
+            let (dst, src) = if odd_next {
+                (link.pre_dst, link.pre_src)
+            } else {
+                (link.post_dst, link.post_src)
+            };
+            let mut v = f[src as usize];
+            if link.term != NO_TERM {
+                v += self.wall_terms[usize::from(link.term)];
+            }
+            f[dst as usize] = v;
+        }
+    }
+
+    /// Sets every fluid cell to the equilibrium of density ρ₀ and the given velocity [m/s],
+    /// as if it were the post-collision state of the previous step.
     pub fn initialise(&mut self, velocity: impl Fn([usize; 3]) -> [f64; 3] + Sync) {
-        let [nx, ny, _] = self.config.size;
+        let [nx, ny, nz] = self.config.size;
         let units = self.config.units;
-        let plane = Q * nx * ny;
-        let solid = &self.solid;
-        self.src
-            .par_chunks_mut(plane)
-            .enumerate()
-            .for_each(|(z, chunk)| {
-                for y in 0..ny {
-                    for x in 0..nx {
-                        let cell = (z * ny + y) * nx + x;
-                        let u = if !solid.is_empty() && solid[cell] {
-                            [0.0; 3]
+        let odd_next = self.steps % 2 == 1;
+        let grid = self.grid;
+        for z in 0..nz {
+            for y in 0..ny {
+                for x in 0..nx {
+                    if self.is_solid([x, y, z]) {
+                        continue;
+                    }
+                    let u = velocity([x, y, z]).map(|c| units.velocity_to_lattice(c));
+                    let u2: f64 = u.iter().map(|c| c * c).sum();
+                    let here = signed([x, y, z]);
+                    for q in 0..Q {
+                        let cu: f64 = (0..3).map(|a| f64::from(C[q][a]) * u[a]).sum();
+                        // where the step that produced post-collision f*_q would have put it
+                        let at = if odd_next {
+                            grid.at(opposite(q), here)
                         } else {
-                            velocity([x, y, z]).map(|c| units.velocity_to_lattice(c))
+                            grid.at(q, shifted(here, q, 1))
                         };
-                        let u2: f64 = u.iter().map(|c| c * c).sum();
-                        for q in 0..Q {
-                            let cu: f64 = (0..3).map(|a| f64::from(C[q][a]) * u[a]).sum();
-                            chunk[(q * ny + y) * nx + x] =
-                                R::of(W[q] * (3.0 * cu + 4.5 * cu * cu - 1.5 * u2));
-                        }
+                        self.f[at] = R::of(W[q] * (3.0 * cu + 4.5 * cu * cu - 1.5 * u2));
                     }
                 }
-            });
-        self.dst.copy_from_slice(&self.src);
+            }
+        }
+        self.diverged = None;
+        self.apply_links();
     }
 
     /// Adds a lattice force density to one cell for the next step (used by the immersed boundary).
@@ -480,121 +629,128 @@ impl<R: Real> Fluid<R> {
         }
     }
 
-    fn ctx(&self) -> StepCtx<'_, R> {
-        StepCtx {
-            size: self.config.size,
-            faces: &self.config.faces,
-            inlet: &self.inlet,
-            src: &self.src,
-            force: &self.force,
-            force_rows: &self.force_rows,
-            solid: &self.solid,
-            general_rows: &self.general_rows,
-            body: self.body,
-            has_body: self.body.iter().any(|b| *b != R::ZERO),
-            params: KernelParams::new(&self.config.collision, self.tau, self.config.mach_limit),
-            sponge: &self.sponge,
-        }
-    }
-
     /// One fused stream-collide step with the force field set since the last step (then cleared).
     ///
-    /// On divergence the state before the step is kept and an error says where and when.
+    /// On divergence an error says where and when; the lattice then holds the diverged state
+    /// and refuses further steps (with the same error) until [`Self::initialise`] or
+    /// [`Self::restore`].
     pub fn step(&mut self) -> Result<(), LbmError> {
-        let [nx, ny, _] = self.config.size;
-        let plane = Q * nx * ny;
+        if let Some(err) = &self.diverged {
+            return Err(err.clone());
+        }
         let trt = matches!(self.config.collision.operator, crate::Operator::Trt { .. });
         let les = self.config.collision.smagorinsky.is_some();
-        let mut dst = core::mem::take(&mut self.dst);
-        let bad = {
-            let ctx = self.ctx();
-            let ctx = &ctx;
-            dst.par_chunks_mut(plane)
-                .enumerate()
-                .map(|(z, out)| match (trt, les) {
-                    (false, false) => plane_step::<R, false, false>(ctx, z, out),
-                    (true, false) => plane_step::<R, true, false>(ctx, z, out),
-                    (false, true) => plane_step::<R, false, true>(ctx, z, out),
-                    (true, true) => plane_step::<R, true, true>(ctx, z, out),
-                })
-                .reduce(|| false, |a, b| a | b)
+        let bad = match (trt, les) {
+            (false, false) => self.sweep::<false, false, false>(),
+            (true, false) => self.sweep::<true, false, false>(),
+            (false, true) => self.sweep::<false, true, false>(),
+            (true, true) => self.sweep::<true, true, false>(),
         };
-        if bad {
-            let err = self.locate_divergence(&dst);
-            self.dst = dst;
+        if let Some(z) = bad {
+            let err = self.locate_divergence(z);
+            self.diverged = Some(err.clone());
             return Err(err);
         }
-        self.dst = core::mem::replace(&mut self.src, dst);
         self.steps += 1;
+        self.apply_links();
         self.clear_force();
         Ok(())
     }
 
     /// One collisionless (free-streaming) step with the kernel's access pattern and no
-    /// arithmetic: the bandwidth reference of `aquafmu bench lbm`.
-    ///
-    /// Interior rows copy 19 shifted slices; boundary handling is periodic wrap only, so use it
-    /// on a fully periodic box.
+    /// arithmetic: the bandwidth reference of `aquafmu bench lbm` (the same sweep and link
+    /// pass as [`Self::step`], the collision replaced by the identity).
     pub fn free_streaming_step(&mut self) {
-        let [nx, ny, nz] = self.config.size;
-        let plane = Q * nx * ny;
-        let src = &self.src;
-        let mut dst = core::mem::take(&mut self.dst);
-        dst.par_chunks_mut(plane).enumerate().for_each(|(z, out)| {
-            for y in 0..ny {
-                for q in 0..Q {
-                    let [cx, cy, cz] = C[q];
-                    let ys = wrap(y as i64 - i64::from(cy), ny);
-                    let zs = wrap(z as i64 - i64::from(cz), nz);
-                    let from = ((zs * Q + q) * ny + ys) * nx;
-                    let to = (q * ny + y) * nx;
-                    let s = &src[from..from + nx];
-                    let d = &mut out[to..to + nx];
-                    match cx {
-                        0 => d.copy_from_slice(s),
-                        1 => {
-                            d[1..].copy_from_slice(&s[..nx - 1]);
-                            d[0] = s[nx - 1];
-                        }
-                        _ => {
-                            d[..nx - 1].copy_from_slice(&s[1..]);
-                            d[nx - 1] = s[0];
-                        }
-                    }
-                }
-            }
-        });
-        self.dst = core::mem::replace(&mut self.src, dst);
+        self.sweep::<false, false, true>();
         self.steps += 1;
+        self.apply_links();
     }
 
-    fn locate_divergence(&self, dst: &[R]) -> LbmError {
-        let [nx, ny, nz] = self.config.size;
+    /// Runs the kernel over every fluid cell in the current parity; returns the first plane
+    /// with a divergence flag.
+    fn sweep<const TRT: bool, const LES: bool, const COPY: bool>(&mut self) -> Option<usize> {
+        let grid = self.grid;
+        let nz = grid.size[2];
+        let odd = self.steps % 2 == 1;
+        let ctx = StepCtx {
+            grid,
+            force: &self.force,
+            force_rows: &self.force_rows,
+            spans: &self.spans,
+            span_start: &self.span_start,
+            body: self.body,
+            has_body: self.body.iter().any(|b| *b != R::ZERO),
+            params: KernelParams::new(&self.config.collision, self.tau, self.config.mach_limit),
+            sponge: &self.sponge,
+        };
+        let ctx = &ctx;
+        let arch = pulp::Arch::new();
+        let run = |(z, slots): (usize, [&mut [R]; Q])| {
+            let bad = arch.dispatch(PlaneStep::<R, TRT, LES, COPY> { ctx, z, odd, slots });
+            bad.then_some(z)
+        };
+        let first = |a: Option<usize>, b: Option<usize>| match (a, b) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        let mut slot_planes: Vec<Option<&mut [R]>> = self
+            .f
+            .chunks_exact_mut(grid.slot_plane())
+            .map(Some)
+            .collect();
+        // Each slot-plane has exactly one owner (module docs), so every `take` succeeds.
+        let mut owned =
+            |plane: usize, q: usize| slot_planes[plane * Q + q].take().unwrap_or_default();
+        let tasks: Vec<(usize, [&mut [R]; Q])> = (0..nz)
+            .map(|z| {
+                let slots = core::array::from_fn(|q| {
+                    let dz = if odd { i64::from(C[q][2]) } else { 0 };
+                    owned((z as i64 + 1 + dz) as usize, q)
+                });
+                (z, slots)
+            })
+            .collect();
+        tasks.into_par_iter().map(run).reduce(|| None, first)
+    }
+
+    /// Finds the cell that tripped the divergence flag in plane `z` of the step just run (its
+    /// post-collision state, where the step wrote it).
+    fn locate_divergence(&self, z: usize) -> LbmError {
+        let [nx, ny, _] = self.config.size;
         let limit = self.config.mach_limit;
-        for z in 0..nz {
-            for y in 0..ny {
-                for x in 0..nx {
-                    let g: [f64; Q] =
-                        core::array::from_fn(|q| dst[self.index(x, y, z, q)].to_f64());
-                    let (rho, j) = raw_moments(&g);
-                    let mach = (j.iter().map(|c| c * c).sum::<f64>()).sqrt() / rho * 3f64.sqrt();
-                    let reason = if g.iter().any(|v| !v.is_finite()) {
-                        Divergence::NotANumber
-                    } else if rho <= 0.0 {
-                        Divergence::NonPositiveDensity(rho)
-                    } else if mach > limit {
-                        Divergence::MachAboveLimit { mach, limit }
-                    } else {
-                        continue;
-                    };
-                    return self.diverged([x, y, z], reason);
+        let odd = self.steps % 2 == 1;
+        for y in 0..ny {
+            for x in 0..nx {
+                if self.is_solid([x, y, z]) {
+                    continue;
                 }
+                let here = signed([x, y, z]);
+                let g: [f64; Q] = core::array::from_fn(|q| {
+                    let at = if odd {
+                        self.grid.at(q, shifted(here, q, 1))
+                    } else {
+                        self.grid.at(opposite(q), here)
+                    };
+                    self.f[at].to_f64()
+                });
+                let (rho, j) = raw_moments(&g);
+                let mach = (j.iter().map(|c| c * c).sum::<f64>()).sqrt() / rho * 3f64.sqrt();
+                let reason = if g.iter().any(|v| !v.is_finite()) {
+                    Divergence::NotANumber
+                } else if rho <= 0.0 {
+                    Divergence::NonPositiveDensity(rho)
+                } else if mach > limit {
+                    Divergence::MachAboveLimit { mach, limit }
+                } else {
+                    continue;
+                };
+                return self.diverged([x, y, z], reason);
             }
         }
         // The kernel's check uses the pre-collision velocity with the half force; if the
-        // post-collision state looks sane everywhere, report the largest Mach number.
+        // post-collision state looks sane everywhere, report the plane.
         self.diverged(
-            [0, 0, 0],
+            [0, 0, z],
             Divergence::MachAboveLimit {
                 mach: f64::NAN,
                 limit,
@@ -612,10 +768,20 @@ impl<R: Real> Fluid<R> {
         }
     }
 
-    /// Post-streaming (pre-collision) populations of a cell, boundaries applied.
+    /// Post-streaming (pre-collision) populations of a fluid cell, boundaries applied: a direct
+    /// read in either parity (after an odd step from the cell's own slots, after an even step
+    /// from the neighbours' swapped slots and the filled halo).
     pub(crate) fn pulled(&self, cell: [usize; 3]) -> [f64; Q] {
-        let ctx = self.ctx();
-        core::array::from_fn(|q| pull(&ctx, cell[0], cell[1], cell[2], q).to_f64())
+        let here = signed(cell);
+        let odd_next = self.steps % 2 == 1;
+        core::array::from_fn(|q| {
+            let at = if odd_next {
+                self.grid.at(opposite(q), shifted(here, q, -1))
+            } else {
+                self.grid.at(q, here)
+            };
+            self.f[at].to_f64()
+        })
     }
 
     /// Lattice density and momentum `Σ c f` (no force correction) of a cell, after streaming.
@@ -659,7 +825,8 @@ impl<R: Real> Fluid<R> {
         }
     }
 
-    /// Total mass in lattice units (Σ ρ over fluid cells), for conservation checks.
+    /// Total mass in lattice units (Σ ρ over fluid cells, after streaming), for conservation
+    /// checks.
     pub fn lattice_mass(&self) -> f64 {
         let [nx, ny, nz] = self.config.size;
         (0..nx * ny * nz)
@@ -669,34 +836,34 @@ impl<R: Real> Fluid<R> {
                 if self.is_solid(cell) {
                     0.0
                 } else {
-                    let g: [f64; Q] = core::array::from_fn(|q| {
-                        self.src[self.index(cell[0], cell[1], cell[2], q)].to_f64()
-                    });
-                    raw_moments(&g).0
+                    self.lattice_moments(cell).0
                 }
             })
             .sum()
     }
 
-    /// The populations between steps (post-collision, deviation form `f_i - w_i`, layout of the
-    /// module docs): with [`Self::steps`] and the wall velocities of [`Self::config`] this is the
-    /// whole evolving state, e.g. for a snapshot that [`Self::restore`] continues bit-identically.
+    /// The raw population array between steps (deviation form `f_i - w_i`, padded layout of
+    /// the module docs, in the access pattern of the parity of [`Self::steps`]): with the step
+    /// count and the wall velocities of [`Self::config`] this is the whole evolving state, e.g.
+    /// for a snapshot that [`Self::restore`] continues bit-identically.
     pub fn populations(&self) -> &[R] {
-        &self.src
+        &self.f
     }
 
     /// Restores a state taken with [`Self::populations`] and [`Self::steps`] from a lattice of
     /// the same configuration (wall velocities are restored with [`Self::set_wall_velocity`]).
     pub fn restore(&mut self, populations: &[R], steps: u64) -> Result<(), LbmError> {
-        if populations.len() != self.src.len() {
+        if populations.len() != self.f.len() {
             return Err(LbmError::InvalidParameter(format!(
                 "restore: {} populations for a lattice of {}",
                 populations.len(),
-                self.src.len()
+                self.f.len()
             )));
         }
-        self.src.copy_from_slice(populations);
+        self.f.copy_from_slice(populations);
         self.steps = steps;
+        self.diverged = None;
+        self.apply_links();
         self.clear_force();
         Ok(())
     }
@@ -720,6 +887,8 @@ impl<R: Real> Fluid<R> {
         }
         self.config.faces[face] = Boundary::Velocity(velocity);
         self.inlet[face] = lattice;
+        self.update_wall_terms();
+        self.apply_links();
         Ok(())
     }
 }
@@ -735,165 +904,112 @@ fn raw_moments(g: &[f64; Q]) -> (f64, [f64; 3]) {
     (rho, j)
 }
 
-#[inline(always)]
-fn wrap(i: i64, n: usize) -> usize {
-    i.rem_euclid(n as i64) as usize
-}
-
-/// The incoming population `q` at cell `(x, y, z)`: streaming with the boundary rules.
-#[inline]
-fn pull<R: Real>(ctx: &StepCtx<'_, R>, x: usize, y: usize, z: usize, q: usize) -> R {
-    let [nx, ny, _] = ctx.size;
-    let here = [x, y, z];
+/// The pull rule for the incoming population `q` at fluid `cell`: it is the post-collision
+/// population `dir` of fluid cell `source`, plus the wall term of face `wall` if any.
+fn pull_rule(
+    faces: &Faces,
+    size: [usize; 3],
+    cell: [usize; 3],
+    q: usize,
+    is_solid: impl Fn([usize; 3]) -> bool,
+) -> (usize, [usize; 3], Option<usize>) {
     let mut c = C[q];
     let mut s = [0usize; 3];
     let mut wall: Option<usize> = None;
     for axis in 0..3 {
-        let n = ctx.size[axis];
-        let from = here[axis] as i64 - i64::from(C[q][axis]);
+        let n = size[axis];
+        let from = cell[axis] as i64 - i64::from(C[q][axis]);
         if from >= 0 && (from as usize) < n {
             s[axis] = from as usize;
             continue;
         }
         let face = 2 * axis + usize::from(from >= n as i64);
-        match ctx.faces[face] {
-            Boundary::Periodic => s[axis] = wrap(from, n),
+        match faces[face] {
+            Boundary::Periodic => s[axis] = from.rem_euclid(n as i64) as usize,
             Boundary::NoSlip | Boundary::Velocity(_) => {
                 wall = Some(face);
-                s[axis] = here[axis];
+                s[axis] = cell[axis];
             }
             Boundary::FreeSlip => {
                 c[axis] = -c[axis];
-                s[axis] = here[axis];
+                s[axis] = cell[axis];
             }
-            Boundary::Outflow => s[axis] = here[axis],
+            Boundary::Outflow => s[axis] = cell[axis],
         }
     }
-    let opp = opposite(q);
-    let own = ((z * Q + opp) * ny + y) * nx + x;
-    if let Some(face) = wall {
-        let u = ctx.inlet[face];
-        let cu: f64 = (0..3).map(|a| f64::from(C[q][a]) * u[a]).sum();
-        return ctx.src[own] + R::of(6.0 * W[q] * cu);
+    if wall.is_some() || is_solid(s) {
+        return (opposite(q), cell, wall);
     }
-    if !ctx.solid.is_empty() && ctx.solid[(s[2] * ny + s[1]) * nx + s[0]] {
-        return ctx.src[own];
-    }
-    let dir = if c == C[q] { q } else { direction_of(c) };
-    ctx.src[((s[2] * Q + dir) * ny + s[1]) * nx + s[0]]
+    let dir = C.iter().position(|d| *d == c).unwrap_or(q);
+    (dir, s, None)
 }
 
-fn direction_of(c: [i32; 3]) -> usize {
-    C.iter().position(|d| *d == c).unwrap_or(0)
-}
-
-/// One cell through the general path; returns the divergence flag.
-fn cell_general<R: Real, const TRT: bool, const LES: bool>(
-    ctx: &StepCtx<'_, R>,
-    x: usize,
-    y: usize,
+/// One `z` plane of a sweep, run by [`pulp::Arch::dispatch`] inside a function compiled for
+/// the best instruction set of the CPU (AVX-512, AVX2 + FMA, or the SSE2 baseline): all below
+/// is `#[inline(always)]` so that the whole kernel is compiled for that target.
+struct PlaneStep<'a, 'b, R: Real, const TRT: bool, const LES: bool, const COPY: bool> {
+    ctx: &'a StepCtx<'b, R>,
     z: usize,
-    out: &mut [R],
-) -> bool {
-    let [nx, ny, _] = ctx.size;
-    let cell = (z * ny + y) * nx + x;
-    if !ctx.solid.is_empty() && ctx.solid[cell] {
-        for q in 0..Q {
-            out[(q * ny + y) * nx + x] = R::ZERO;
-        }
-        return false;
-    }
-    let mut g: [[R; 1]; Q] = core::array::from_fn(|q| [pull(ctx, x, y, z, q)]);
-    let bad = if ctx.has_body || ctx.force_rows[z * ny + y] {
-        let f: [[R; 1]; 3] =
-            core::array::from_fn(|c| [ctx.force[((z * 3 + c) * ny + y) * nx + x] + ctx.body[c]]);
-        collide::<R, 1, TRT, LES, true>(&mut g, &f, &ctx.params)
-    } else {
-        collide::<R, 1, TRT, LES, false>(&mut g, &[[R::ZERO]; 3], &ctx.params)
-    };
-    if ctx.sponge.active() {
-        let row = ctx.sponge.row(y, z);
-        let sx = ctx.sponge.sigma[0][x];
-        absorb(
-            &mut g,
-            &[if sx > row { sx } else { row }],
-            &ctx.sponge.target,
-        );
-    }
-    for q in 0..Q {
-        out[(q * ny + y) * nx + x] = g[q][0];
-    }
-    bad
+    odd: bool,
+    /// The 19 slot-planes the task owns, by direction.
+    slots: [&'a mut [R]; Q],
 }
 
-/// Relaxes post-collision populations towards the sponge's target equilibrium.
+impl<R: Real, const TRT: bool, const LES: bool, const COPY: bool> pulp::WithSimd
+    for PlaneStep<'_, '_, R, TRT, LES, COPY>
+{
+    type Output = bool;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> bool {
+        let Self {
+            ctx,
+            z,
+            odd,
+            mut slots,
+        } = self;
+        let [_, ny, _] = ctx.grid.size;
+        let px = ctx.grid.px;
+        let mut bad = false;
+        for y in 0..ny {
+            let row = z * ny + y;
+            let forced = ctx.has_body || ctx.force_rows[row];
+            for &(x0, n) in &ctx.spans[ctx.span_start[row]..ctx.span_start[row + 1]] {
+                // the 19 row slices: location of direction j for the cells x0 .. x0 + n
+                let mut rest = slots.each_mut().map(Some);
+                let io: [&mut [R]; Q] = core::array::from_fn(|j| {
+                    let (dx, dy) = if odd { (C[j][0], C[j][1]) } else { (0, 0) };
+                    let start = (y as i64 + 1 + i64::from(dy)) as usize * px
+                        + (x0 as i64 + 1 + i64::from(dx)) as usize;
+                    // each direction's slot-plane is taken once
+                    let plane = rest[j].take().map_or(&mut [][..], |p| &mut p[..]);
+                    &mut plane[start..start + n]
+                });
+                bad |= if COPY {
+                    span::<R, TRT, LES, false, true>(ctx, odd, io, y, z, x0)
+                } else if forced {
+                    span::<R, TRT, LES, true, false>(ctx, odd, io, y, z, x0)
+                } else {
+                    span::<R, TRT, LES, false, false>(ctx, odd, io, y, z, x0)
+                };
+            }
+        }
+        bad
+    }
+}
+
+/// Cells `x0 ..` of row `(y, z)`, `io[j]` the locations of direction `j` (read as the incoming
+/// population `j` (even) or `j̄` (odd), written with the outgoing one).
 #[inline(always)]
-fn absorb<R: Real, const B: usize>(g: &mut [[R; B]; Q], sigma: &[R; B], target: &[R; Q]) {
-    for q in 0..Q {
-        for l in 0..B {
-            g[q][l] = g[q][l] - sigma[l] * (g[q][l] - target[q]);
-        }
-    }
-}
-
-fn plane_step<R: Real, const TRT: bool, const LES: bool>(
+fn span<R: Real, const TRT: bool, const LES: bool, const FORCED: bool, const COPY: bool>(
     ctx: &StepCtx<'_, R>,
-    z: usize,
-    out: &mut [R],
-) -> bool {
-    let [nx, ny, _] = ctx.size;
-    let mut bad = false;
-    for y in 0..ny {
-        let row = z * ny + y;
-        if ctx.general_rows[row] {
-            for x in 0..nx {
-                bad |= cell_general::<R, TRT, LES>(ctx, x, y, z, out);
-            }
-            continue;
-        }
-        let forced = ctx.has_body || ctx.force_rows[row];
-        let span = |x0: usize, len: usize, out: &mut [R]| {
-            if forced {
-                row_fast::<R, TRT, LES, true>(ctx, y, z, x0, len, out)
-            } else {
-                row_fast::<R, TRT, LES, false>(ctx, y, z, x0, len, out)
-            }
-        };
-        if ctx.faces[0] == Boundary::Periodic {
-            bad |= span(0, 1, out) | span(nx - 1, 1, out);
-        } else {
-            bad |= cell_general::<R, TRT, LES>(ctx, 0, y, z, out);
-            bad |= cell_general::<R, TRT, LES>(ctx, nx - 1, y, z, out);
-        }
-        bad |= span(1, nx - 2, out);
-    }
-    bad
-}
-
-/// Cells `x0 .. x0 + n` of an interior row: shifted slices, blocks of [`BLOCK`] cells.
-/// The span must not straddle the x wrap: `x0 - c_x` and `x0 + n - 1 - c_x`, taken modulo nx,
-/// must bound a contiguous range (true for the interior `1 .. nx-1` and for single cells).
-fn row_fast<R: Real, const TRT: bool, const LES: bool, const FORCED: bool>(
-    ctx: &StepCtx<'_, R>,
+    odd: bool,
+    io: [&mut [R]; Q],
     y: usize,
     z: usize,
     x0: usize,
-    n: usize,
-    out: &mut [R],
 ) -> bool {
-    let [nx, ny, nz] = ctx.size;
-    let src: [&[R]; Q] = core::array::from_fn(|q| {
-        let [cx, cy, cz] = C[q];
-        let ys = wrap(y as i64 - i64::from(cy), ny);
-        let zs = wrap(z as i64 - i64::from(cz), nz);
-        let start = ((zs * Q + q) * ny + ys) * nx + wrap(x0 as i64 - i64::from(cx), nx);
-        &ctx.src[start..start + n]
-    });
-    let mut chunks = out.chunks_exact_mut(nx * ny);
-    let mut dst: [&mut [R]; Q] = core::array::from_fn(|_| {
-        let plane = chunks.next().unwrap_or_default();
-        &mut plane[y * nx + x0..y * nx + x0 + n]
-    });
+    let [nx, ny, _] = ctx.grid.size;
+    let n = io[0].len();
     let force: [&[R]; 3] = core::array::from_fn(|c| {
         let start = ((z * 3 + c) * ny + y) * nx + x0;
         &ctx.force[start..start + n]
@@ -904,61 +1020,80 @@ fn row_fast<R: Real, const TRT: bool, const LES: bool, const FORCED: bool>(
     } else {
         &[]
     };
+    // the location whose value is the incoming population q
+    let read: [usize; Q] = core::array::from_fn(|q| if odd { opposite(q) } else { q });
     let mut bad = false;
     let mut i = 0;
-    while i + BLOCK <= n {
-        bad |= block::<R, BLOCK, TRT, LES, FORCED>(
-            ctx, &src, &mut dst, &force, sponge_x, sponge_row, i,
-        );
-        i += BLOCK;
-    }
     while i < n {
-        bad |=
-            block::<R, 1, TRT, LES, FORCED>(ctx, &src, &mut dst, &force, sponge_x, sponge_row, i);
-        i += 1;
+        let len = BLOCK.min(n - i);
+        let mut g = [[R::ZERO; BLOCK]; Q];
+        for q in 0..Q {
+            load(&mut g[q], &io[read[q]][i..], len);
+        }
+        if !COPY {
+            // local, zero-padded inputs: the cell loop below runs over the whole block with
+            // no bounds checks, so LLVM vectorises it (unused lanes collide a fluid at rest)
+            let mut f = [[R::ZERO; BLOCK]; 3];
+            if FORCED {
+                for c in 0..3 {
+                    load(&mut f[c], &force[c][i..], len);
+                    for v in &mut f[c] {
+                        *v += ctx.body[c];
+                    }
+                }
+            }
+            let mut sigma = [R::ZERO; BLOCK];
+            let absorbing = !sponge_x.is_empty();
+            if absorbing {
+                for (s, sx) in sigma.iter_mut().zip(&sponge_x[i..i + len]) {
+                    *s = if *sx > sponge_row { *sx } else { sponge_row };
+                }
+            }
+            let mut flags = [false; BLOCK];
+            for l in 0..BLOCK {
+                let mut cell = [[R::ZERO]; Q];
+                for q in 0..Q {
+                    cell[q][0] = g[q][l];
+                }
+                let fl = [[f[0][l]], [f[1][l]], [f[2][l]]];
+                flags[l] = collide::<R, 1, TRT, LES, FORCED>(&mut cell, &fl, &ctx.params);
+                if absorbing {
+                    for q in 0..Q {
+                        cell[q][0] = cell[q][0] - sigma[l] * (cell[q][0] - ctx.sponge.target[q]);
+                    }
+                }
+                for q in 0..Q {
+                    g[q][l] = cell[q][0];
+                }
+            }
+            bad |= flags[..len].iter().any(|b| *b);
+        }
+        // outgoing q goes where incoming q̄ came from
+        for q in 0..Q {
+            store(&mut io[read[opposite(q)]][i..], &g[q], len);
+        }
+        i += len;
     }
     bad
 }
 
+/// Copies `len` values to a block; whole blocks with a constant length (inlined moves instead
+/// of a `memmove` call).
 #[inline(always)]
-fn block<R: Real, const B: usize, const TRT: bool, const LES: bool, const FORCED: bool>(
-    ctx: &StepCtx<'_, R>,
-    src: &[&[R]; Q],
-    dst: &mut [&mut [R]; Q],
-    force: &[&[R]; 3],
-    sponge_x: &[R],
-    sponge_row: R,
-    i: usize,
-) -> bool {
-    let mut g = [[R::ZERO; B]; Q];
-    for q in 0..Q {
-        g[q].copy_from_slice(&src[q][i..i + B]);
+fn load<R: Real>(block: &mut [R; BLOCK], from: &[R], len: usize) {
+    if len == BLOCK {
+        block.copy_from_slice(&from[..BLOCK]);
+    } else {
+        block[..len].copy_from_slice(&from[..len]);
     }
-    let mut f = [[R::ZERO; B]; 3];
-    if FORCED {
-        for c in 0..3 {
-            f[c].copy_from_slice(&force[c][i..i + B]);
-            for v in &mut f[c] {
-                *v += ctx.body[c];
-            }
-        }
+}
+
+/// The inverse of [`load`].
+#[inline(always)]
+fn store<R: Real>(to: &mut [R], block: &[R; BLOCK], len: usize) {
+    if len == BLOCK {
+        to[..BLOCK].copy_from_slice(block);
+    } else {
+        to[..len].copy_from_slice(&block[..len]);
     }
-    let bad = collide::<R, B, TRT, LES, FORCED>(&mut g, &f, &ctx.params);
-    if !sponge_x.is_empty() {
-        let sigma: [R; B] = core::array::from_fn(|l| {
-            let s = sponge_x[i + l];
-            if s > sponge_row {
-                s
-            } else {
-                sponge_row
-            }
-        });
-        if sigma.iter().any(|s| *s > R::ZERO) {
-            absorb(&mut g, &sigma, &ctx.sponge.target);
-        }
-    }
-    for q in 0..Q {
-        dst[q][i..i + B].copy_from_slice(&g[q]);
-    }
-    bad
 }

@@ -7,8 +7,8 @@
 //!    written per cell update, write-allocate not counted), for the same thread count;
 //! 3. the solver's fused stream-collide step on a periodic box of 64³, 128³ and 192³ cells,
 //!    `f32` and `f64`, 1 and 2 threads, BGK and BGK + Smagorinsky LES;
-//! 4. the bare copy: the same pull access pattern with no arithmetic
-//!    ([`lbm::Fluid::free_streaming_step`]).
+//! 4. the bare copy: the kernel's own in-place (AA-pattern) access pattern, row slices, block
+//!    copies and boundary-link pass, with no arithmetic ([`lbm::Fluid::free_streaming_step`]).
 //!
 //! Every figure is the median of 5 timed blocks of about 0.4 s after a warm-up (the machine
 //! is shared; medians resist the neighbours).
