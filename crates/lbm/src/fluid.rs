@@ -235,7 +235,11 @@ pub struct Fluid<R: Real> {
     /// Runs of fluid cells `(x0, len)` of row `r` = `spans[span_start[r]..span_start[r + 1]]`.
     spans: Vec<(usize, usize)>,
     span_start: Vec<usize>,
-    links: Vec<Link>,
+    /// The link pass after an even step (`pre`) and after an odd step (`post`).
+    pre: LinkPass,
+    post: LinkPass,
+    /// Scratch for the link values (gathered in parallel, then scattered plane by plane).
+    link_values: Vec<R>,
     /// `6 w_q c_q·u_w` per face and direction (lattice units), index `face · Q + q`.
     wall_terms: Vec<R>,
     tau: f64,
@@ -303,6 +307,37 @@ struct Link {
     post_src: u32,
     /// Index into the wall terms, or [`NO_TERM`].
     term: u16,
+}
+
+/// One link pass: `f[dst] = f[src] (+ wall term)`, sorted by destination, `plane_start[z']`
+/// the first link whose destination lies in padded plane `z'`.
+#[derive(Debug, Clone, Default)]
+struct LinkPass {
+    src: Vec<u32>,
+    dst: Vec<u32>,
+    term: Vec<u16>,
+    plane_start: Vec<usize>,
+}
+
+impl LinkPass {
+    /// From `(dst, src, term)` triples, for planes of `plane` values.
+    fn new(mut links: Vec<(u32, u32, u16)>, plane: usize, planes: usize) -> Self {
+        links.sort_unstable();
+        let mut plane_start = Vec::with_capacity(planes + 1);
+        let mut k = 0;
+        for z in 0..=planes {
+            while k < links.len() && (links[k].0 as usize) < z * plane {
+                k += 1;
+            }
+            plane_start.push(k);
+        }
+        Self {
+            dst: links.iter().map(|l| l.0).collect(),
+            src: links.iter().map(|l| l.1).collect(),
+            term: links.iter().map(|l| l.2).collect(),
+            plane_start,
+        }
+    }
 }
 
 /// Read-only context of one sweep, shared by the threads.
@@ -383,7 +418,9 @@ impl<R: Real> Fluid<R> {
             solid: Vec::new(),
             spans: Vec::new(),
             span_start: Vec::new(),
-            links: Vec::new(),
+            pre: LinkPass::default(),
+            post: LinkPass::default(),
+            link_values: Vec::new(),
             wall_terms: vec![R::ZERO; 6 * Q],
             tau,
             body,
@@ -483,7 +520,7 @@ impl<R: Real> Fluid<R> {
         let [nx, ny, nz] = self.config.size;
         self.spans.clear();
         self.span_start.clear();
-        self.links.clear();
+        let mut links = Vec::new();
         for z in 0..nz {
             for y in 0..ny {
                 self.span_start.push(self.spans.len());
@@ -506,14 +543,20 @@ impl<R: Real> Fluid<R> {
                     let here = signed([x, y, z]);
                     for q in 1..Q {
                         if !self.is_fluid(shifted(here, q, -1)) {
-                            let link = self.link([x, y, z], q);
-                            self.links.push(link);
+                            links.push(self.link([x, y, z], q));
                         }
                     }
                 }
             }
         }
         self.span_start.push(self.spans.len());
+        let (plane, planes) = (Q * self.grid.slot_plane(), nz + 2);
+        let pass = |pick: fn(&Link) -> (u32, u32, u16)| {
+            LinkPass::new(links.iter().map(pick).collect(), plane, planes)
+        };
+        self.pre = pass(|l| (l.pre_dst, l.pre_src, l.term));
+        self.post = pass(|l| (l.post_dst, l.post_src, l.term));
+        self.link_values = vec![R::ZERO; links.len()];
     }
 
     /// The link of the incoming population `q` at fluid `cell` from the pull rule.
@@ -542,22 +585,40 @@ impl<R: Real> Fluid<R> {
         }
     }
 
-    /// Writes every link's value where the next step reads it (see the module docs).
+    /// Writes every link's value where the next step reads it (see the module docs): the
+    /// values are gathered in parallel (reads only), then scattered plane by plane.
     fn apply_links(&mut self) {
-        let odd_next = self.steps % 2 == 1;
-        let f = &mut self.f;
-        for link in &self.links {
-            let (dst, src) = if odd_next {
-                (link.pre_dst, link.pre_src)
-            } else {
-                (link.post_dst, link.post_src)
-            };
-            let mut v = f[src as usize];
-            if link.term != NO_TERM {
-                v += self.wall_terms[usize::from(link.term)];
+        let Self {
+            f,
+            pre,
+            post,
+            link_values,
+            wall_terms,
+            grid,
+            steps,
+            ..
+        } = self;
+        let pass = if *steps % 2 == 1 { pre } else { post };
+        let values = &mut link_values[..pass.src.len()];
+        let (read, terms) = (&*f, &*wall_terms);
+        values
+            .par_iter_mut()
+            .zip(pass.src.par_iter().zip(pass.term.par_iter()))
+            .for_each(|(v, (&src, &term))| {
+                let mut x = read[src as usize];
+                if term != NO_TERM {
+                    x += terms[usize::from(term)];
+                }
+                *v = x;
+            });
+        let values = &*values;
+        let plane = Q * grid.slot_plane();
+        f.par_chunks_mut(plane).enumerate().for_each(|(z, chunk)| {
+            let base = z * plane;
+            for k in pass.plane_start[z]..pass.plane_start[z + 1] {
+                chunk[pass.dst[k] as usize - base] = values[k];
             }
-            f[dst as usize] = v;
-        }
+        });
     }
 
     /// Sets every fluid cell to the equilibrium of density ρ₀ and the given velocity [m/s],
@@ -1077,14 +1138,22 @@ fn span<R: Real, const TRT: bool, const LES: bool, const FORCED: bool, const COP
     bad
 }
 
-/// Copies `len` values to a block; whole blocks with a constant length (inlined moves instead
-/// of a `memmove` call).
+/// Copies `len` values to a block in constant-length pieces (whole block, 8, 1): inlined moves
+/// instead of `memmove` calls.
 #[inline(always)]
 fn load<R: Real>(block: &mut [R; BLOCK], from: &[R], len: usize) {
     if len == BLOCK {
         block.copy_from_slice(&from[..BLOCK]);
-    } else {
-        block[..len].copy_from_slice(&from[..len]);
+        return;
+    }
+    let mut k = 0;
+    while k + 8 <= len {
+        block[k..k + 8].copy_from_slice(&from[k..k + 8]);
+        k += 8;
+    }
+    while k < len {
+        block[k] = from[k];
+        k += 1;
     }
 }
 
@@ -1093,7 +1162,15 @@ fn load<R: Real>(block: &mut [R; BLOCK], from: &[R], len: usize) {
 fn store<R: Real>(to: &mut [R], block: &[R; BLOCK], len: usize) {
     if len == BLOCK {
         to[..BLOCK].copy_from_slice(block);
-    } else {
-        to[..len].copy_from_slice(&block[..len]);
+        return;
+    }
+    let mut k = 0;
+    while k + 8 <= len {
+        to[k..k + 8].copy_from_slice(&block[k..k + 8]);
+        k += 8;
+    }
+    while k < len {
+        to[k] = block[k];
+        k += 1;
     }
 }
