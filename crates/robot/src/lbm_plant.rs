@@ -42,6 +42,21 @@ use crate::RobotError;
 /// speed-up around the body stays well below the Mach limit).
 pub const LATTICE_SPEED: f64 = 0.08;
 
+/// The flow speed the plant's lattice maps to [`LATTICE_SPEED`], m/s: it sets the lattice
+/// time step `Δt = u_lat Δx / U` (10 ms at Δx = 0.05 m) and so the plant's cost per
+/// simulated second.
+///
+/// The experiments' fastest water is the current, at most 0.28 m/s (`rect02`, (0.2, 0.2)
+/// m/s), and the robot moves at 0.1 m/s along its references: the flow relative to the body
+/// stays below 0.4 m/s, which then runs at the lattice speed of the towed characterisation
+/// (0.08, Mach 0.14) at its fastest point, so the table and the plant see the same
+/// compressibility error there. The local speed-up beside the body (potential flow: half the
+/// relative speed on top of the current, about 0.48 m/s) reaches Mach 0.17; the run is
+/// stopped only at [`MACH_LIMIT`], three times that. The former 0.6 m/s cost 1.5 times the
+/// steps: with it the thrust cases ran 1.4 % slower (0.37 N, 45 s: 0.0726 against 0.0736
+/// m/s; 1.91 N, 20 s: 0.1702 against 0.1726 m/s), the towed body's lower-Mach drag trend.
+pub const EXPERIMENT_FLOW_SPEED: f64 = 0.4;
+
 /// Largest local Mach number before a run is stopped as diverged.
 pub const MACH_LIMIT: f64 = 0.5;
 
@@ -286,7 +301,8 @@ impl BodyShape {
 
 impl LbmPlantConfig {
     /// The experiments' domain (module docs) at lattice spacing `dx`, the paper's robot at the
-    /// origin, 1.8 N per propeller, no noise, the Mach budget sized for 0.6 m/s.
+    /// origin, 1.8 N per propeller, no noise, the Mach budget sized for
+    /// [`EXPERIMENT_FLOW_SPEED`].
     pub fn experiments(dx: f64) -> Self {
         Self {
             dx,
@@ -295,7 +311,7 @@ impl LbmPlantConfig {
             margin: 0.5,
             depth: 1.0,
             sides: Sides::Current,
-            max_speed: 0.6,
+            max_speed: EXPERIMENT_FLOW_SPEED,
             inertia: Inertia {
                 mass: MASS,
                 yaw_inertia: yaw_inertia(MASS),

@@ -41,6 +41,10 @@ struct ThrustReport {
     steady_speed_lbm: f64,
     steady_speed_surrogate: f64,
     relative_difference: f64,
+    /// Change of the IB-LBM speed across the averaging window (last quarter), relative to
+    /// the steady speed: how far from settled the run still is.
+    drift_last_quarter: f64,
+    lattice_dt_s: f64,
     table: String,
     wall_seconds: f64,
 }
@@ -97,6 +101,7 @@ pub fn thrust(args: &ThrustArgs, json: bool) -> anyhow::Result<()> {
     let wall_seconds = start.elapsed().as_secs_f64();
     let tail = &rows[rows.len() * 3 / 4..];
     let steady = tail.iter().map(|r| r.1).sum::<f64>() / tail.len() as f64;
+    let drift = (tail[tail.len() - 1].1 - tail[0].1) / steady;
     let (a, b) = table.surge_at(0.0);
     let steady_surrogate = terminal_speed(a, b, plant.allocation().delivered.x);
     fs::create_dir_all(&args.out)?;
@@ -120,6 +125,8 @@ pub fn thrust(args: &ThrustArgs, json: bool) -> anyhow::Result<()> {
         steady_speed_lbm: steady,
         steady_speed_surrogate: steady_surrogate,
         relative_difference: steady_surrogate / steady - 1.0,
+        drift_last_quarter: drift,
+        lattice_dt_s: plant.dt(),
         table: table.source.clone(),
         wall_seconds,
     };
@@ -127,10 +134,11 @@ pub fn thrust(args: &ThrustArgs, json: bool) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(&report)?);
     } else {
         println!(
-            "thrust {:.2} N, dx {} m, channel 6 x 1.4 x 1 m: steady speed IB-LBM {:.4} m/s, surrogate {:.4} m/s ({:+.1} %), {:.0} s wall",
+            "thrust {:.2} N, dx {} m, channel 6 x 1.4 x 1 m: steady speed IB-LBM {:.4} m/s (drift {:+.1} % over the last quarter), surrogate {:.4} m/s ({:+.1} %), {:.0} s wall",
             args.force,
             args.dx,
             steady,
+            100.0 * drift,
             steady_surrogate,
             100.0 * report.relative_difference,
             wall_seconds
