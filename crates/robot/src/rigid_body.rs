@@ -66,8 +66,6 @@
 //! diffuse interface drags a shell of about one Δx of exterior fluid with the body: a sphere
 //! of D = 6 Δx accelerates as if its added mass were several times the potential-flow `ρV/2`.
 
-use std::collections::HashMap;
-
 use lbm::ibm::peskin4;
 use lbm::{Fluid, ImmersedBoundary, Markers, Real};
 use nalgebra::{Matrix3, Vector3};
@@ -143,8 +141,24 @@ pub struct RigidBody {
     markers: Markers,
     /// Interpolated `(ρ [kg/m³], u* [m/s])` per marker.
     sampled: Vec<(f64, [f64; 3])>,
-    node_cache: HashMap<usize, (f64, [f64; 3])>,
+    /// Node moments of the markers' support, by position in its bounding box (scratch).
+    node_cache: Vec<Option<(f64, [f64; 3])>>,
+    /// The nodes that may lie inside the body, and the pose they were found at.
+    candidates: Candidates,
 }
+
+/// Lattice nodes whose volume fraction may be non-zero: those within
+/// `(1/2 + CANDIDATE_MARGIN) Δx` of the surface (or inside) at `pose`. The signed distance is
+/// 1-Lipschitz, so the list stays complete while no node's body-frame position has moved by
+/// more than `CANDIDATE_MARGIN Δx` since; it is rebuilt from the bounding box after that.
+#[derive(Clone, Debug, Default)]
+struct Candidates {
+    pose: Option<([f64; 3], f64)>,
+    nodes: Vec<[usize; 3]>,
+}
+
+/// Motion (in Δx) after which the enclosed-node candidates are rebuilt.
+const CANDIDATE_MARGIN: f64 = 0.5;
 
 impl RigidBody {
     /// A body of the given surface and inertia (mass and yaw inertia finite and > 0).
@@ -169,7 +183,8 @@ impl RigidBody {
             inertia,
             ib: ImmersedBoundary::new(1, FORCING_GAIN)?,
             sampled: Vec::with_capacity(n),
-            node_cache: HashMap::new(),
+            node_cache: Vec::new(),
+            candidates: Candidates::default(),
         })
     }
 
@@ -249,7 +264,9 @@ impl RigidBody {
         self.place(state);
         self.sample(fluid);
         let (k, a) = self.linear_response(state, units.dx, dt);
-        let enclosed = Vector3::from(self.enclosed_momentum(fluid, state));
+        self.refresh_candidates(units.dx, fluid.size(), state);
+        let enclosed =
+            Vector3::from(self.enclosed_sum(fluid, state, self.candidates.nodes.iter().copied()));
         let [last, before_last] = state
             .enclosed_momentum
             .map_or([enclosed; 2], |p| p.map(Vector3::from));
@@ -293,9 +310,17 @@ impl RigidBody {
     /// count that exchange as a spurious drag `≈ ρ A U ΔU`; the mean is steady in steady
     /// motion, and it follows the lattice (not the body), which keeps the coupling stable.
     pub fn enclosed_momentum<R: Real>(&self, fluid: &Fluid<R>, state: &BodyState) -> [f64; 3] {
-        let dx = fluid.units().dx;
-        let rho = fluid.units().density;
-        let size = fluid.size();
+        let nodes = self.node_box(fluid.units().dx, fluid.size(), state);
+        self.enclosed_sum(fluid, state, nodes)
+    }
+
+    /// The lattice nodes of the body's bounding box, one Δx to spare.
+    fn node_box(
+        &self,
+        dx: f64,
+        size: [usize; 3],
+        state: &BodyState,
+    ) -> impl Iterator<Item = [usize; 3]> {
         let c = state.position;
         let reach = self.surface.horizontal_extent + dx;
         let [z_lo, z_hi] = self.surface.vertical_extent;
@@ -304,29 +329,75 @@ impl RigidBody {
             let b = ((hi / dx).ceil() as usize + 1).min(n);
             a..b.max(a)
         };
+        let (xs, ys) = (
+            range(c[0] - reach, c[0] + reach, size[0]),
+            range(c[1] - reach, c[1] + reach, size[1]),
+        );
+        range(c[2] + z_lo - dx, c[2] + z_hi + dx, size[2]).flat_map(move |z| {
+            let xs = xs.clone();
+            ys.clone()
+                .flat_map(move |y| xs.clone().map(move |x| [x, y, z]))
+        })
+    }
+
+    /// Rebuilds the enclosed-node candidates once the body has moved too far (see
+    /// [`Candidates`]).
+    fn refresh_candidates(&mut self, dx: f64, size: [usize; 3], state: &BodyState) {
+        let reach = self.surface.horizontal_extent + 2.0 * dx;
+        if let Some((position, heading)) = self.candidates.pose {
+            let moved = (state.position[0] - position[0]).hypot(state.position[1] - position[1])
+                + (state.heading - heading).abs() * reach;
+            if moved < CANDIDATE_MARGIN * dx {
+                return;
+            }
+        }
+        let limit = (0.5 + CANDIDATE_MARGIN) * dx;
+        let nodes: Vec<[usize; 3]> = self
+            .node_box(dx, size, state)
+            .filter(|&node| self.body_distance(node, dx, state) < limit)
+            .collect();
+        self.candidates = Candidates {
+            pose: Some((state.position, state.heading)),
+            nodes,
+        };
+    }
+
+    /// Signed distance from node `(x, y, z)` to the body at `state`, m.
+    fn body_distance(&self, [x, y, z]: [usize; 3], dx: f64, state: &BodyState) -> f64 {
+        let c = state.position;
+        let r = [
+            x as f64 * dx - c[0],
+            y as f64 * dx - c[1],
+            z as f64 * dx - c[2],
+        ];
+        self.surface
+            .signed_distance(crate::geometry::rotate_z(r, -state.heading))
+    }
+
+    /// [`Self::enclosed_momentum`] over the given nodes (all those with `φ > 0` among them).
+    fn enclosed_sum<R: Real>(
+        &self,
+        fluid: &Fluid<R>,
+        state: &BodyState,
+        nodes: impl Iterator<Item = [usize; 3]>,
+    ) -> [f64; 3] {
+        let dx = fluid.units().dx;
+        let rho = fluid.units().density;
+        let c = state.position;
         let (mut weight, mut spin_weight) = (0.0, 0.0);
         let mut total = [0.0; 3];
-        for z in range(c[2] + z_lo - dx, c[2] + z_hi + dx, size[2]) {
-            for y in range(c[1] - reach, c[1] + reach, size[1]) {
-                for x in range(c[0] - reach, c[0] + reach, size[0]) {
-                    let r = [
-                        x as f64 * dx - c[0],
-                        y as f64 * dx - c[1],
-                        z as f64 * dx - c[2],
-                    ];
-                    let body = crate::geometry::rotate_z(r, -state.heading);
-                    let phi = (0.5 - self.surface.signed_distance(body) / dx).clamp(0.0, 1.0);
-                    if phi == 0.0 {
-                        continue;
-                    }
-                    let u = fluid.moments([x, y, z]).velocity;
-                    weight += phi;
-                    spin_weight += phi * (r[0] * r[0] + r[1] * r[1]);
-                    total[0] += phi * u[0];
-                    total[1] += phi * u[1];
-                    total[2] += phi * (r[0] * u[1] - r[1] * u[0]);
-                }
+        for node in nodes {
+            let phi = (0.5 - self.body_distance(node, dx, state) / dx).clamp(0.0, 1.0);
+            if phi == 0.0 {
+                continue;
             }
+            let (rx, ry) = (node[0] as f64 * dx - c[0], node[1] as f64 * dx - c[1]);
+            let u = fluid.moments(node).velocity;
+            weight += phi;
+            spin_weight += phi * (rx * rx + ry * ry);
+            total[0] += phi * u[0];
+            total[1] += phi * u[1];
+            total[2] += phi * (rx * u[1] - ry * u[0]);
         }
         if weight == 0.0 {
             return [0.0; 3];
@@ -386,7 +457,22 @@ impl RigidBody {
         let units = fluid.units();
         let size = fluid.size();
         let faces = fluid.config().faces;
+        // the supports' bounding box in raw lattice coordinates: node moments are cached by
+        // position in it (each support node is shared by many markers)
+        let (lo, hi) =
+            self.markers
+                .positions
+                .iter()
+                .fold(([i64::MAX; 3], [i64::MIN; 3]), |(lo, hi), x| {
+                    let base = x.map(|c| (c / units.dx).floor() as i64 - 1);
+                    (
+                        core::array::from_fn(|a| lo[a].min(base[a])),
+                        core::array::from_fn(|a| hi[a].max(base[a] + 3)),
+                    )
+                });
+        let extent: [usize; 3] = core::array::from_fn(|a| (hi[a] - lo[a] + 1).max(0) as usize);
         self.node_cache.clear();
+        self.node_cache.resize(extent.iter().product(), None);
         self.sampled.clear();
         for x in &self.markers.positions {
             let xl = x.map(|c| c / units.dx);
@@ -410,8 +496,9 @@ impl RigidBody {
                         if weight == 0.0 || fluid.is_solid(cell) {
                             continue;
                         }
-                        let id = (cell[2] * size[1] + cell[1]) * size[0] + cell[0];
-                        let (r, v) = *self.node_cache.entry(id).or_insert_with(|| {
+                        let local: [usize; 3] = core::array::from_fn(|a| (raw[a] - lo[a]) as usize);
+                        let id = (local[2] * extent[1] + local[1]) * extent[0] + local[0];
+                        let (r, v) = *self.node_cache[id].get_or_insert_with(|| {
                             let m = fluid.moments(cell);
                             (m.density, m.velocity)
                         });
@@ -496,6 +583,41 @@ mod tests {
                 actual[i]
             );
         }
+    }
+
+    /// The cached candidate nodes give exactly the full bounding-box sum while the robot
+    /// moves and turns (the list is rebuilt only after half a cell of motion).
+    #[test]
+    fn cached_enclosed_nodes_give_the_full_sum() {
+        let mut fluid = still_box([28, 20, 16], 0.3);
+        let surface = Surface::robot(&crate::geometry::RobotDimensions::default(), 0.05);
+        let mut body = RigidBody::new(
+            surface,
+            Inertia {
+                mass: 6.7,
+                yaw_inertia: 0.0603,
+            },
+        )
+        .unwrap();
+        let mut state = BodyState {
+            position: [0.6, 0.45, 0.4],
+            ..Default::default()
+        };
+        let mut rebuilds = 0;
+        for _ in 0..150 {
+            let before = body.candidates.pose;
+            body.step(&mut fluid, &mut state, [1.5, 0.5, 0.05]).unwrap();
+            rebuilds += usize::from(body.candidates.pose != before);
+            let cached = body.enclosed_sum(&fluid, &state, body.candidates.nodes.iter().copied());
+            assert_eq!(cached, body.enclosed_momentum(&fluid, &state));
+        }
+        let box_nodes = body.node_box(0.05, fluid.size(), &state).count();
+        assert!(rebuilds > 2 && rebuilds < 50, "{rebuilds} rebuilds");
+        assert!(
+            body.candidates.nodes.len() < box_nodes / 2,
+            "{} of {box_nodes}",
+            body.candidates.nodes.len()
+        );
     }
 
     /// Released from rest under a constant thrust at density ratios below and at one: the
