@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="aquafmu_controller" guid="{15c2817f-8244-87ba-9587-4745307130f6}" description="Current-resisting MPC of the spherical underwater robot ASR-V (Clarabel QP), with an extended state observer and adaptation of the damping model to the observed current." author="aquafmu" version="0.1.0" generationTool="aquafmu-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="aquafmu_controller" guid="{23730bfa-f952-7456-02ff-e7e157bdae95}" description="Current-resisting MPC of the spherical underwater robot ASR-V (Clarabel QP), with an extended state observer and adaptation of the damping model to the observed current." author="aquafmu" version="0.1.0" generationTool="aquafmu-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="aquafmu_controller" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -130,6 +130,12 @@
     </ScalarVariable>
     <ScalarVariable name="increment_max" valueReference="104" description="Largest command increment per sample (yaw: times sqrt(2)*0.2 m)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N" min="0.000001" max="1000" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="pose_filter_time" valueReference="105" description="Time constant of the complementary pose filter (measured velocity predicts, measured pose corrects); 0 = the MPC starts from the measured pose" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0" max="1000" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="measurement_delay" valueReference="106" description="Latency of the measurements (rounded to whole samples; keep equal to the plant's): the observer pairs them with the commands of that age and the MPC starts from them predicted forward" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0" max="10" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="aquafmu_plant" guid="{15f0f45f-3d9b-0e59-acfb-3ddd9c71c373}" description="Spherical underwater robot ASR-V in the horizontal plane (3 DOF): identified surrogate damping with a uniform current, four propellers in an X arrangement, seeded measurement noise." author="aquafmu" version="0.1.0" generationTool="aquafmu-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="aquafmu_plant" guid="{7fd6bec1-7f70-859d-9077-89c16b9a7ab3}" description="Spherical underwater robot ASR-V in the horizontal plane (3 DOF): identified surrogate damping with a uniform current, four propellers in an X arrangement, seeded measurement noise." author="aquafmu" version="0.1.0" generationTool="aquafmu-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="aquafmu_plant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="N">
@@ -25,6 +25,9 @@
     </Unit>
     <Unit name="kg.m2">
       <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
     </Unit>
   </UnitDefinitions>
   <LogCategories>
@@ -157,6 +160,15 @@
     </ScalarVariable>
     <ScalarVariable name="lbm_smagorinsky" valueReference="111" description="Smagorinsky constant of the IB-LBM subgrid model on top of TRT (0 = none; below about 0.1 the robot's Reynolds numbers are unstable)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0" max="0.99" start="0.16"/>
+    </ScalarVariable>
+    <ScalarVariable name="thruster_time_constant" valueReference="112" description="Time constant of each propeller's first-order thrust response (0 = instantaneous; surrogate only)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="measurement_delay" valueReference="113" description="Latency of the *_meas outputs: they show the true state this long ago (0 = none; surrogate only)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0" max="10" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="flow_angle_damping" valueReference="114" description="Weight of the heading-dependent damping: 0 = the table's mean over the deflection angles 0 and 45 deg, 1 = the IB-LBM characterisation's per-angle variation (-4.5 % to +4.5 %; surrogate only)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -28,7 +28,7 @@ use crate::variables::{
 pub const DAMPING_TABLE_FILE: &str = "damping_table.json";
 
 /// Tag of the serialised FMU state; bumped whenever [`SavedState`] changes shape.
-const STATE_FORMAT: &str = "aquafmu_controller state v1";
+const STATE_FORMAT: &str = "aquafmu_controller state v2";
 
 /// The parameter values, as set.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -166,6 +166,8 @@ impl FmuModel for ControllerModel {
             vr::THRUST_MAX => p.robot.thrust_max,
             vr::MASS => p.robot.mass,
             vr::INCREMENT_MAX => p.config.increment_max,
+            vr::POSE_FILTER_TIME => p.config.pose_filter_time,
+            vr::MEASUREMENT_DELAY => p.config.measurement_delay,
             _ => return Err(ModelError::UnknownValueReference(vr)),
         })
     }
@@ -179,6 +181,8 @@ impl FmuModel for ControllerModel {
             vr::THRUST_MAX => p.robot.thrust_max = value,
             vr::MASS => p.robot = p.robot_with_mass(value),
             vr::INCREMENT_MAX => p.config.increment_max = value,
+            vr::POSE_FILTER_TIME => p.config.pose_filter_time = value,
+            vr::MEASUREMENT_DELAY => p.config.measurement_delay = value,
             _ => return Err(ModelError::UnknownValueReference(vr)),
         }
         Ok(())
@@ -231,7 +235,7 @@ impl FmuModel for ControllerModel {
                 LOG_CONTROLLER,
                 &format!(
                     "controller: mode {}, trajectory {}, T = {} s, Np = {}, Nc = {}, ESO omega = {} rad/s, \
-                     thrust_max {} N, mass {} kg, damping: {}",
+                     thrust_max {} N, mass {} kg, pose filter {} s, measurement delay {} s, damping: {}",
                     p.mode,
                     p.trajectory,
                     p.config.sample_time,
@@ -240,6 +244,8 @@ impl FmuModel for ControllerModel {
                     p.config.eso_bandwidth,
                     p.robot.thrust_max,
                     p.robot.mass,
+                    p.config.pose_filter_time,
+                    p.config.measurement_delay,
                     self.table.source
                 ),
             );

@@ -3,7 +3,9 @@
 //!
 //! Names follow `INTERFACE.md`. Additions: `current_est_x`, `current_est_y` (the current the
 //! adaptation believes, inertial frame), and the parameters `thrust_max`, `mass` (the robot as
-//! the prediction model sees it; keep them equal to the plant's) and `increment_max`.
+//! the prediction model sees it; keep them equal to the plant's), `increment_max`,
+//! `pose_filter_time` and `measurement_delay` (the camera latency the controller compensates;
+//! keep it equal to the plant's).
 
 use control::{ControllerConfig, RobotParams};
 use fmi2::model::{
@@ -70,6 +72,10 @@ pub mod vr {
     pub const MASS: ValueReference = 103;
     /// Largest command increment per sample, N (Real parameter).
     pub const INCREMENT_MAX: ValueReference = 104;
+    /// Time constant of the pose filter, s (Real parameter).
+    pub const POSE_FILTER_TIME: ValueReference = 105;
+    /// Latency of the measurements the controller compensates, s (Real parameter).
+    pub const MEASUREMENT_DELAY: ValueReference = 106;
 
     /// QP outcome (Integer output).
     pub const QP_STATUS: ValueReference = 0;
@@ -160,6 +166,10 @@ pub fn model_info() -> ModelInfo {
             .with_real_range(1e-3, 1e4),
         param("increment_max", INCREMENT_MAX, "Largest command increment per sample (yaw: times sqrt(2)*0.2 m)", "N", config.increment_max)
             .with_real_range(1e-6, 1e3),
+        param("pose_filter_time", POSE_FILTER_TIME, "Time constant of the complementary pose filter (measured velocity predicts, measured pose corrects); 0 = the MPC starts from the measured pose", "s", config.pose_filter_time)
+            .with_real_range(0.0, 1e3),
+        param("measurement_delay", MEASUREMENT_DELAY, "Latency of the measurements (rounded to whole samples; keep equal to the plant's): the observer pairs them with the commands of that age and the MPC starts from them predicted forward", "s", config.measurement_delay)
+            .with_real_range(0.0, 10.0),
     ];
     ModelInfo {
         model_name: "aquafmu_controller".to_owned(),

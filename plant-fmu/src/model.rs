@@ -7,7 +7,7 @@
 //! always belong to the parameters set so far, and an invalid value is refused at the set that
 //! brings it. Inputs are held over the following step. `f_hydro_*` and `tau_applied_*` are
 //! computed from the state and the inputs at the time they are read (they depend directly on
-//! `current_*` and `tau_*`); the `*_meas` outputs are drawn once per communication point.
+//! `current_*` and, with instantaneous thrust, `tau_*`); the `*_meas` outputs are drawn once per communication point.
 
 use fmi2::abi::Status;
 use fmi2::model::{FmuModel, InstantiateContext, LogSink, ModelError, ValueReference};
@@ -27,7 +27,7 @@ use crate::variables::{vr, DEFAULT_LBM_DX, DEFAULT_LBM_SMAGORINSKY, LOG_PLANT};
 pub const DAMPING_TABLE_FILE: &str = "damping_table.json";
 
 /// Tag of the serialised FMU state; bumped whenever [`SavedState`] changes shape.
-const STATE_FORMAT: &str = "aquafmu_plant state v2";
+const STATE_FORMAT: &str = "aquafmu_plant state v3";
 
 /// The parameter values, as set.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -185,6 +185,9 @@ impl PlantModel {
                 p.lbm_dx = value;
             }
             vr::LBM_SMAGORINSKY => p.lbm_smagorinsky = value,
+            vr::THRUSTER_TIME_CONSTANT => c.thruster_time_constant = value,
+            vr::MEASUREMENT_DELAY => c.measurement_delay = value,
+            vr::FLOW_ANGLE_DAMPING => c.flow_angle_damping = value,
             _ => return Err(ModelError::UnknownValueReference(value_reference)),
         }
         let start = self.plant.state().time;
@@ -224,11 +227,9 @@ impl FmuModel for PlantModel {
                 self.plant.hydro_force()[(vr - vr::F_HYDRO_X) as usize]
             }
             vr::TAU_APPLIED_X | vr::TAU_APPLIED_Y | vr::TAU_APPLIED_N => {
-                self.plant.allocation().delivered[(vr - vr::TAU_APPLIED_X) as usize]
+                self.plant.delivered().1[(vr - vr::TAU_APPLIED_X) as usize]
             }
-            vr::THRUST_1..=vr::THRUST_4 => {
-                self.plant.allocation().thrusts[(vr - vr::THRUST_1) as usize]
-            }
+            vr::THRUST_1..=vr::THRUST_4 => self.plant.delivered().0[(vr - vr::THRUST_1) as usize],
             vr::MASS => c.mass,
             vr::YAW_INERTIA => c.yaw_inertia,
             vr::X0 => c.initial_pose.x,
@@ -241,6 +242,9 @@ impl FmuModel for PlantModel {
             vr::NOISE_RATE_STD => c.noise.yaw_rate,
             vr::LBM_DX => self.parameters.lbm_dx,
             vr::LBM_SMAGORINSKY => self.parameters.lbm_smagorinsky,
+            vr::THRUSTER_TIME_CONSTANT => c.thruster_time_constant,
+            vr::MEASUREMENT_DELAY => c.measurement_delay,
+            vr::FLOW_ANGLE_DAMPING => c.flow_angle_damping,
             _ => return Err(ModelError::UnknownValueReference(vr)),
         })
     }
@@ -331,7 +335,8 @@ impl FmuModel for PlantModel {
                 LOG_PLANT,
                 &format!(
                     "surrogate plant: mass {} kg, yaw inertia {} kg.m2, thrust_max {} N, \
-                     noise (pos {} m, psi {} rad, vel {} m/s, rate {} rad/s), seed {}, damping: {}",
+                     noise (pos {} m, psi {} rad, vel {} m/s, rate {} rad/s), seed {}, thruster \
+                     time constant {} s, measurement delay {} s, flow-angle damping {}, damping: {}",
                     c.mass,
                     c.yaw_inertia,
                     c.thrust_max,
@@ -340,6 +345,9 @@ impl FmuModel for PlantModel {
                     c.noise.velocity,
                     c.noise.yaw_rate,
                     self.parameters.seed,
+                    c.thruster_time_constant,
+                    c.measurement_delay,
+                    c.flow_angle_damping,
                     c.damping.source
                 ),
             );

@@ -3,7 +3,9 @@
 //!
 //! Names follow `INTERFACE.md`. Additions: `noise_rate_std` (noise on `r_meas`, rad/s, since
 //! `noise_vel_std` is in m/s), `thrust_1`…`thrust_4` (each propeller's thrust after saturation)
-//! and the calculated parameter `yaw_inertia` (`0.4·mass·0.15²`).
+//! the calculated parameter `yaw_inertia` (`0.4·mass·0.15²`) and the surrogate's realism
+//! parameters `thruster_time_constant`, `measurement_delay`, `flow_angle_damping` (0 = off:
+//! the identified model exactly; see `robot::surrogate`).
 
 use fmi2::model::{
     Capabilities, Causality, DefaultExperiment, LogCategory, ModelInfo, Unit, ValueReference,
@@ -97,6 +99,12 @@ pub mod vr {
     pub const YAW_INERTIA: ValueReference = 110;
     /// Smagorinsky constant of the IB-LBM fidelity's subgrid model (0 = plain TRT).
     pub const LBM_SMAGORINSKY: ValueReference = 111;
+    /// First-order time constant of each propeller's thrust, s (parameter).
+    pub const THRUSTER_TIME_CONSTANT: ValueReference = 112;
+    /// Latency of the measured outputs, s (parameter).
+    pub const MEASUREMENT_DELAY: ValueReference = 113;
+    /// Weight of the heading-dependent damping (parameter).
+    pub const FLOW_ANGLE_DAMPING: ValueReference = 114;
 
     /// Fidelity: 0 = surrogate, 1 = IB-LBM (Integer parameter).
     pub const FIDELITY: ValueReference = 0;
@@ -272,6 +280,34 @@ pub fn model_info() -> ModelInfo {
             DEFAULT_LBM_SMAGORINSKY,
         )
         .with_real_range(0.0, 0.99),
+        param(
+            "thruster_time_constant",
+            THRUSTER_TIME_CONSTANT,
+            "Time constant of each propeller's first-order thrust response (0 = instantaneous; \
+             surrogate only)",
+            "s",
+            0.0,
+        )
+        .with_real_range(0.0, f64::INFINITY),
+        param(
+            "measurement_delay",
+            MEASUREMENT_DELAY,
+            "Latency of the *_meas outputs: they show the true state this long ago (0 = none; \
+             surrogate only)",
+            "s",
+            0.0,
+        )
+        .with_real_range(0.0, robot::surrogate::MAX_MEASUREMENT_DELAY),
+        param(
+            "flow_angle_damping",
+            FLOW_ANGLE_DAMPING,
+            "Weight of the heading-dependent damping: 0 = the table's mean over the deflection \
+             angles 0 and 45 deg, 1 = the IB-LBM characterisation's per-angle variation (-4.5 % \
+             to +4.5 %; surrogate only)",
+            "",
+            0.0,
+        )
+        .with_real_range(0.0, f64::INFINITY),
     ];
     ModelInfo {
         model_name: "aquafmu_plant".to_owned(),

@@ -10,7 +10,11 @@
 //!    (low-passed, see [`ControllerConfig::compensation_filter_time`]) as a known force over
 //!    the horizon in the compensating modes. Compensating inside the model (rather than
 //!    subtracting `F̂` from the MPC's output) keeps the final command within Eq. 29-30;
-//! 4. the horizon `t_k … t_k + Np·T` of the reference is linearised, the QP solved; on
+//! 4. the MPC starts from the measured velocity and the filtered pose
+//!    ([`ControllerConfig::pose_filter_time`]), predicted forward over the camera latency
+//!    ([`ControllerConfig::measurement_delay`]) with the mode's model and the commands sent
+//!    since (the observer is then fed the commands of the measurements' age);
+//! 5. the horizon `t_k … t_k + Np·T` of the reference is linearised, the QP solved; on
 //!    failure the rest of the last plan is followed. The command is then clipped to the
 //!    bounds (a no-op after a solved QP) so it never leaves them and is never NaN.
 //!
@@ -90,6 +94,11 @@ pub struct ControllerState {
     /// Low-passed unexplained force used as compensation, inertial frame.
     compensation: Vector3<f64>,
     external: ExternalReference,
+    /// Filtered pose and the inertial pose rate measured with it (see
+    /// [`ControllerConfig::pose_filter_time`]); `None` before the first sample.
+    pose: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// The commands of the last `delay_samples` samples, oldest first.
+    recent: std::collections::VecDeque<Vector3<f64>>,
     output: Option<ControlOutput>,
 }
 
@@ -136,6 +145,8 @@ impl Controller {
                 current: Vector2::zeros(),
                 compensation: Vector3::zeros(),
                 external: ExternalReference::default(),
+                pose: None,
+                recent: std::collections::VecDeque::new(),
                 output: None,
             },
             config,
@@ -288,6 +299,8 @@ impl Controller {
             / (self.config.compensation_filter_time + self.config.sample_time);
         self.state.compensation += (rotation * unexplained - self.state.compensation) * gain;
 
+        let pose = self.filtered_pose(&measurement.eta, &(rotation * measurement.nu));
+
         // 3. Prediction model.
         let current = if self.mode.adapts() {
             self.state.current
@@ -327,14 +340,18 @@ impl Controller {
             }
         }
         let x_ref = points[0].state();
-        let mut error = Vector6::new(
-            measurement.eta.x,
-            measurement.eta.y,
-            psi_measured,
+        let mut now = Vector6::new(
+            pose.x,
+            pose.y,
+            pose.z,
             measurement.nu.x,
             measurement.nu.y,
             measurement.nu.z,
-        ) - x_ref;
+        );
+        for tau in &self.state.recent {
+            now += model.derivative(&now, tau) * dt;
+        }
+        let mut error = now - x_ref;
         error[2] = wrap_angle(error[2]);
         let (plan, status) = self.mpc.solve(&error, &self.state.tau, &self.steps);
 
@@ -351,9 +368,39 @@ impl Controller {
         let output = self.follow_plan(plan, output);
 
         // 5. What the model explains over the coming sample, for the observer.
-        let known = (output.tau - model_damping).component_div(&inertia);
+        let delay_samples = (self.config.measurement_delay / dt).round() as usize;
+        self.state.recent.push_back(output.tau);
+        let observed_tau = if self.state.recent.len() > delay_samples {
+            self.state.recent.pop_front().expect("not empty")
+        } else {
+            Vector3::zeros()
+        };
+        let known = (observed_tau - model_damping).component_div(&inertia);
         self.state.eso.set_known_acceleration(rotation * known);
         output
+    }
+
+    /// The pose the MPC starts from: the measured one, or with a filter time constant `τ_p` the
+    /// last estimate advanced by the measured pose rate (trapezoidal over the sample) and moved
+    /// towards the measured pose by `T/(τ_p + T)`. Velocity is measured far more precisely
+    /// than the overhead camera's position (NOTES: 2 cm), so the prediction carries the motion
+    /// and the correction only removes its drift.
+    fn filtered_pose(&mut self, measured: &Vector3<f64>, rate: &Vector3<f64>) -> Vector3<f64> {
+        let time_constant = self.config.pose_filter_time;
+        let dt = self.config.sample_time;
+        let pose = match self.state.pose {
+            Some((previous, previous_rate)) if time_constant > 0.0 => {
+                let predicted = previous + (previous_rate + rate) * (0.5 * dt);
+                let mut innovation = measured - predicted;
+                innovation.z = wrap_angle(innovation.z);
+                let mut pose = predicted + innovation * (dt / (time_constant + dt));
+                pose.z = predicted.z + wrap_angle(pose.z - predicted.z);
+                pose
+            }
+            _ => *measured,
+        };
+        self.state.pose = Some((pose, *rate));
+        pose
     }
 
     /// Applies the first increment of `plan` (a new solution) or, when the QP failed, of the
@@ -408,5 +455,70 @@ impl Controller {
             }
         }
         step * inside
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::RobotParams;
+
+    fn controller(pose_filter_time: f64) -> Controller {
+        let config = ControllerConfig {
+            pose_filter_time,
+            ..ControllerConfig::default()
+        };
+        Controller::new(
+            config,
+            RobotParams::default(),
+            DampingTable::paper(),
+            Mode::Mpc,
+            ReferenceSource::External,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn the_pose_filter_follows_the_motion_and_cuts_the_noise() {
+        // A robot moving at a constant (0.1, -0.05) m/s and turning at 0.02 rad/s, its pose
+        // measured with deterministic pseudo-noise of standard deviation 2 cm.
+        let rate = Vector3::new(0.1, -0.05, 0.02);
+        let mut c = controller(1.0);
+        let mut noisy = Vec::new();
+        let mut filtered = Vec::new();
+        let mut state = 12345u64;
+        let mut normal = || {
+            // Sum of 12 uniforms minus 6: unit variance.
+            (0..12)
+                .map(|_| {
+                    state = state
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    (state >> 11) as f64 / (1u64 << 53) as f64
+                })
+                .sum::<f64>()
+                - 6.0
+        };
+        for k in 0..4000 {
+            let truth = rate * (k as f64 * 0.1);
+            let measured = truth + Vector3::new(0.02 * normal(), 0.02 * normal(), 0.0);
+            let estimate = c.filtered_pose(&measured, &rate);
+            if k >= 100 {
+                noisy.push(measured.x - truth.x);
+                filtered.push(estimate.x - truth.x);
+                // The heading is noise-free: the prediction carries it exactly.
+                assert!((estimate.z - truth.z).abs() < 1e-9);
+            }
+        }
+        let rms = |v: &[f64]| (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt();
+        // g = T/(τ+T) = 1/11: deviation √(g/(2-g))·σ = 0.218 σ, without lag on the ramp.
+        let ratio = rms(&filtered) / rms(&noisy);
+        assert!((ratio - 0.218).abs() < 0.03, "ratio {ratio}");
+        let mean = filtered.iter().sum::<f64>() / filtered.len() as f64;
+        assert!(mean.abs() < 2e-3, "bias {mean}");
+        // Off: the measured pose itself.
+        let mut off = controller(0.0);
+        let measured = Vector3::new(0.3, -0.2, 0.1);
+        assert_eq!(off.filtered_pose(&measured, &rate), measured);
     }
 }

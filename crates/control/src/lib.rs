@@ -23,7 +23,8 @@
 //!
 //! `T = 0.1 s`, `Np = 20`, `Nc = 5`, ESO `ω = 3 rad/s`, thrust ±1.8 N per propeller
 //! (deliverable set `|X| + |Y| + |N|/(√2·0.2 m) ≤ 5.09 N`), `|Δτ| ≤ 1 N` per sample, soft speed
-//! bound 0.3 m/s, low-pass 2 s on the adapted current and 1 s on the compensation, weights in
+//! bound 0.3 m/s, low-pass 2 s on the adapted current and 1 s on the compensation, a 1 s
+//! complementary pose filter, no measurement delay, weights in
 //! [`Weights`]; each is justified where it is defined
 //! ([`ControllerConfig`], [`RobotParams`], [`Weights`]).
 //!
@@ -51,12 +52,16 @@
 //!
 //! | scenario | MPC | MPC+ESO | MPC+adaptation | MPC+ESO+adaptation |
 //! | --- | --- | --- | --- | --- |
-//! | rect02 | 0.089 / 0.093 m | 0.012 / 0.013 m | 0.013 / 0.013 m | 0.013 / 0.013 m |
-//! | line02 | 0.009 / 0.030 m | 0.006 / 0.006 m | 0.006 / 0.008 m | 0.006 / 0.007 m |
+//! | rect02 | 0.104 / 0.102 m | 0.009 / 0.010 m | 0.008 / 0.009 m | 0.008 / 0.009 m |
+//! | line02 | 0.008 / 0.030 m | 0.004 / 0.005 m | 0.004 / 0.006 m | 0.004 / 0.005 m |
 //!
-//!   All three current-aware modes cut the plain MPC's error by a factor 4-8; between them the
-//!   differences are within the noise floor (this clean plant has no vision latency or thruster
-//!   dynamics, so the paper's finer ordering does not show; see `shared/paper/NOTES.md`).
+//!   All three current-aware modes cut the plain MPC's error by a factor 6-12; between them the
+//!   differences are within the noise floor. Neither thruster lag nor camera latency (once the
+//!   controller is told it) changes that; see `results/experiments/README.md` for the study.
+//! - Camera latency: rect02 with a 0.2 s thruster lag and a 0.1 s latency in the plant,
+//!   MPC+ESO+adaptation, seed 3: 0.41 / 0.42 m when the controller ignores the latency (the yaw
+//!   loop goes unstable), 0.010 / 0.009 m when it is told (`measurement_delay`).
+//! - Pose filter: with 2 cm noise on a ramp its deviation is 0.22 σ (theory `√(g/(2−g))`).
 #![forbid(unsafe_code)]
 
 pub mod adaptation;

@@ -183,6 +183,22 @@ pub struct ControllerConfig {
     /// feeds into the command (rect02, MPC+ESO, 3 seeds: MAE 13.4 → 12.2 mm) for a slower
     /// reaction without noise (5.9 → 6.7 mm). The current is constant, so little is lost.
     pub compensation_filter_time: f64,
+    /// Time constant of the complementary pose filter, s (0 = the MPC starts from the measured
+    /// pose). The pose the MPC starts from is predicted from the last estimate with the
+    /// measured velocity and corrected towards the measured pose with this time constant.
+    /// 1 s: the overhead camera's 2 cm position noise is then cut to a fifth (the estimate's
+    /// deviation is `√(g/(2−g))·σ` with `g = T/(τ+T)`), while the velocity, measured far more
+    /// precisely, carries the motion. Measured over 10 seeds (`results/experiments/README.md`):
+    /// every current-aware mode's error falls by 30-40 %; plain MPC, whose error is the
+    /// current's push, gains nothing.
+    pub pose_filter_time: f64,
+    /// Age of the measurements, s (≥ 0; rounded to whole samples): the camera's latency, which
+    /// the controller is told (0 by default: the surrogate plant's measurements are current).
+    /// The observer is fed the commands of that many samples ago, and the MPC starts from the
+    /// measured state predicted forward over the delay with the mode's own model and the
+    /// commands sent since. Without it a 0.1 s latency plus 0.2 s thruster lag destabilises the
+    /// yaw loop (the robot spins; errors of metres).
+    pub measurement_delay: f64,
 }
 
 impl Default for ControllerConfig {
@@ -197,6 +213,8 @@ impl Default for ControllerConfig {
             eso_bandwidth: 3.0,
             current_filter_time: 2.0,
             compensation_filter_time: 1.0,
+            pose_filter_time: 1.0,
+            measurement_delay: 0.0,
         }
     }
 }
@@ -212,6 +230,8 @@ impl ControllerConfig {
         positive("speed_limit", self.speed_limit)?;
         non_negative("current_filter_time", self.current_filter_time)?;
         non_negative("compensation_filter_time", self.compensation_filter_time)?;
+        non_negative("pose_filter_time", self.pose_filter_time)?;
+        non_negative("measurement_delay", self.measurement_delay)?;
         let w = &self.weights;
         for (name, value) in [
             ("weights.position", w.position),

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{paper_noise, run_scenario};
+use common::{paper_noise, run_configured, run_scenario};
 use control::eso::{Eso, EsoDiscretisation};
 use control::{
     Controller, ControllerConfig, Measurement, Mode, ReferenceSource, RobotParams, Trajectory,
@@ -124,13 +124,43 @@ fn ampc_eso_beats_mpc_under_the_papers_currents() {
     ] {
         let mpc = run_scenario(Mode::Mpc, trajectory, current, paper_noise(), 7).mae;
         let ampc_eso = run_scenario(Mode::AmpcEso, trajectory, current, paper_noise(), 7).mae;
-        // Measured (seed 7): rect02 mpc 0.089/0.093 m, ampc_eso 0.013/0.013 m;
-        // line02 mpc 0.009/0.030 m, ampc_eso 0.006/0.007 m.
+        // Measured (seed 7): rect02 mpc 0.104/0.102 m, ampc_eso 0.008/0.009 m;
+        // line02 mpc 0.008/0.030 m, ampc_eso 0.004/0.005 m.
         assert!(
             ampc_eso.x < mpc.x && ampc_eso.y < 0.5 * mpc.y,
             "{trajectory:?}: mpc {mpc} ampc_eso {ampc_eso}"
         );
     }
+}
+
+#[test]
+fn a_told_camera_latency_keeps_the_loop_stable() {
+    // rect02 with 0.2 s thruster lag and 0.1 s camera latency in the plant.
+    let plant = PlantConfig {
+        noise: paper_noise(),
+        seed: 3,
+        thruster_time_constant: 0.2,
+        measurement_delay: 0.1,
+        ..PlantConfig::default()
+    };
+    let run = |delay: f64| {
+        let config = ControllerConfig {
+            measurement_delay: delay,
+            ..ControllerConfig::default()
+        };
+        run_configured(
+            config,
+            plant.clone(),
+            Mode::AmpcEso,
+            Trajectory::Rectangle,
+            Vector2::new(0.2, 0.2),
+        )
+    };
+    let (blind, told) = (run(0.0), run(0.1));
+    // Measured: blind 0.41/0.42 m (the yaw loop goes unstable and the robot spins), told
+    // 0.010/0.009 m, as good as without latency.
+    assert!(blind.mae.min() > 0.1, "blind {}", blind.mae);
+    assert!(told.mae.max() < 0.015, "told {}", told.mae);
 }
 
 #[test]

@@ -27,6 +27,24 @@
 //! held constant over the step; `τ_applied` follows from the command by
 //! [`ThrusterLayout::allocate`].
 //!
+//! Realism (all off by default, so that the plant is the identified model exactly; the
+//! experiments switch them on, see `results/experiments/README.md`):
+//! - **thruster dynamics**: each propeller's thrust follows its allocated value with a
+//!   first-order lag `ṫᵢ = (tᵢ* − tᵢ)/T_t` ([`PlantConfig::thruster_time_constant`]); the lag
+//!   is part of the RK4 state, and `τ_applied = B t`. Small ROV propellers reach 63 % of a
+//!   thrust step in 0.1-0.3 s (motor and water inertia).
+//! - **camera latency**: the measurement taken at `t` shows the true state at `t − L`
+//!   ([`PlantConfig::measurement_delay`]; an overhead camera at 10 Hz delivers a pose about one
+//!   frame, 0.1 s, after the exposure). The true states of the last `L` seconds are kept at
+//!   every sub-step and interpolated linearly.
+//! - **heading-dependent damping**: the table (like the paper's Eq. 37-38) averages the
+//!   deflection angles 0° and 45° of the flow against the body; the robot in fact feels the
+//!   damping of the angle at which the water meets it. With
+//!   [`PlantConfig::flow_angle_damping`] `= g` the translational damping is multiplied by
+//!   `1 + g·(k(θ) − 1)`, `θ` the angle of `(u_r, v_r)` folded by the X arrangement's symmetry
+//!   into 0-45°, `k` interpolated in [`FLOW_ANGLE_FACTORS`] (the IB-LBM characterisation's
+//!   still-water `b` per angle over the mean of 0° and 45°: `g = 1` is that characterisation).
+//!
 //! Measurement noise: after construction and after each step, the measured outputs are the true
 //! values plus independent Gaussian noise with the configured standard deviations, drawn from a
 //! PCG-64 generator seeded with `seed`. Six normals are drawn per measurement in the fixed order
@@ -34,7 +52,9 @@
 //! of another channel. The generator is part of [`PlantState`]: restoring a snapshot reproduces
 //! the noise exactly.
 
-use nalgebra::{Matrix3, SVector, Vector2, Vector3};
+use std::collections::VecDeque;
+
+use nalgebra::{Matrix3, SVector, Vector2, Vector3, Vector4};
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
@@ -49,6 +69,20 @@ use crate::RobotError;
 /// `m / (a + 2b|u|)` ≈ 0.4 s at 0.3 m/s under a sway current, so RK4 at 1 ms is exact to far
 /// below the measurement noise while a 0.1 s control period costs 100 sub-steps of a 6-state ODE.
 pub const SUB_STEP: f64 = 1e-3;
+
+/// Damping at a flow angle over the mean of 0° and 45° (angle in degrees, factor): the
+/// still-water `b` that `aquafmu cfd characterize` fitted per deflection angle
+/// (`results/characterize/fits.json`: 59.59, 59.94, 62.79, 65.19 N·s²/m² at 0°, 15°, 30°, 45°;
+/// mean of 0° and 45°: 62.39).
+pub const FLOW_ANGLE_FACTORS: [(f64, f64); 4] = [
+    (0.0, 0.9551),
+    (15.0, 0.9608),
+    (30.0, 1.0064),
+    (45.0, 1.0449),
+];
+
+/// Largest measurement delay accepted, s.
+pub const MAX_MEASUREMENT_DELAY: f64 = 10.0;
 
 /// Standard deviations of the measurement noise (0 = none).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -80,10 +114,19 @@ pub struct PlantConfig {
     pub seed: u64,
     /// Identified damping.
     pub damping: DampingTable,
+    /// Time constant of each propeller's first-order thrust response, s (≥ 0; 0 = the thrust
+    /// follows the command at once).
+    pub thruster_time_constant: f64,
+    /// Age of the state a measurement shows, s (0 to [`MAX_MEASUREMENT_DELAY`]; 0 = none).
+    pub measurement_delay: f64,
+    /// Weight of the heading-dependent damping (≥ 0; 0 = the table's angle mean, 1 = the
+    /// characterised variation of [`FLOW_ANGLE_FACTORS`]).
+    pub flow_angle_damping: f64,
 }
 
 impl Default for PlantConfig {
-    /// The paper's robot at the origin, 1.8 N per propeller, no noise, the paper's damping.
+    /// The paper's robot at the origin, 1.8 N per propeller, no noise, the paper's damping,
+    /// instantaneous thrust, no latency, no heading dependence.
     fn default() -> Self {
         Self {
             mass: MASS,
@@ -93,6 +136,9 @@ impl Default for PlantConfig {
             noise: NoiseStd::default(),
             seed: 0,
             damping: DampingTable::paper(),
+            thruster_time_constant: 0.0,
+            measurement_delay: 0.0,
+            flow_angle_damping: 0.0,
         }
     }
 }
@@ -144,6 +190,24 @@ impl PlantConfig {
                 self.noise.yaw_rate >= 0.0,
                 non_negative,
             ),
+            (
+                "thruster_time_constant",
+                self.thruster_time_constant,
+                self.thruster_time_constant >= 0.0,
+                non_negative,
+            ),
+            (
+                "measurement_delay",
+                self.measurement_delay,
+                (0.0..=MAX_MEASUREMENT_DELAY).contains(&self.measurement_delay),
+                "finite, >= 0 and <= 10",
+            ),
+            (
+                "flow_angle_damping",
+                self.flow_angle_damping,
+                self.flow_angle_damping >= 0.0,
+                non_negative,
+            ),
         ];
         for (name, value, ok, requirement) in checks {
             if !(value.is_finite() && ok) {
@@ -160,7 +224,8 @@ impl PlantConfig {
 }
 
 /// The surrogate hydrodynamic force on the body for a velocity `nu_r = [u_r, v_r, r]` relative
-/// to the water, body frame `[N, N, N·m]` (see the module docs).
+/// to the water, body frame `[N, N, N·m]`, with the table's angle-mean damping (see the module
+/// docs).
 pub fn surrogate_hydro_force(table: &DampingTable, nu_r: &Vector3<f64>) -> Vector3<f64> {
     let (a_u, b_u) = table.surge_at(nu_r.y);
     let (a_v, b_v) = table.sway_at(nu_r.x);
@@ -169,6 +234,38 @@ pub fn surrogate_hydro_force(table: &DampingTable, nu_r: &Vector3<f64>) -> Vecto
         damping_force(a_v, b_v, nu_r.y),
         damping_force(table.yaw.a, table.yaw.b, nu_r.z),
     )
+}
+
+/// The factor on the translational damping at the flow angle of `nu_r` for the weight `gain`
+/// of [`PlantConfig::flow_angle_damping`] (1 for `gain = 0`).
+pub fn flow_angle_factor(nu_r: &Vector3<f64>, gain: f64) -> f64 {
+    if gain == 0.0 {
+        return 1.0;
+    }
+    let angle = nu_r.y.abs().atan2(nu_r.x.abs()).to_degrees();
+    let folded = angle.min(90.0 - angle).clamp(0.0, 45.0);
+    let upper = FLOW_ANGLE_FACTORS
+        .partition_point(|&(a, _)| a <= folded)
+        .clamp(1, FLOW_ANGLE_FACTORS.len() - 1);
+    let ((a0, k0), (a1, k1)) = (FLOW_ANGLE_FACTORS[upper - 1], FLOW_ANGLE_FACTORS[upper]);
+    let k = k0 + (folded - a0) / (a1 - a0) * (k1 - k0);
+    1.0 + gain * (k - 1.0)
+}
+
+/// The plant's hydrodynamic force: [`surrogate_hydro_force`] with the translational part
+/// scaled by [`flow_angle_factor`].
+fn plant_hydro_force(config: &PlantConfig, nu_r: &Vector3<f64>) -> Vector3<f64> {
+    let f = surrogate_hydro_force(&config.damping, nu_r);
+    let k = flow_angle_factor(nu_r, config.flow_angle_damping);
+    Vector3::new(k * f.x, k * f.y, f.z)
+}
+
+/// One true state kept for the delayed measurement.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+struct PastState {
+    time: f64,
+    eta: Vector3<f64>,
+    nu: Vector3<f64>,
 }
 
 /// One set of measured outputs.
@@ -193,8 +290,13 @@ pub struct PlantState {
     pub command: Vector3<f64>,
     /// Water current `[c_x, c_y]`, inertial frame.
     pub current: Vector2<f64>,
+    /// Thrust of each propeller now, N (the allocated thrusts when the response is instantaneous).
+    pub thrusts: Vector4<f64>,
     /// The measurement taken at `time`.
     pub measurement: Measurement,
+    /// The true states of the last `measurement_delay` seconds, oldest first (empty without
+    /// delay): the one at or before `time − delay` and every later sub-step.
+    history: VecDeque<PastState>,
     /// The noise generator, positioned after `measurement` was drawn.
     rng: Pcg64,
 }
@@ -207,8 +309,8 @@ pub struct Plant {
     state: PlantState,
 }
 
-/// The ODE state `[x, y, ψ, u, v, r]`.
-type OdeState = SVector<f64, 6>;
+/// The ODE state `[x, y, ψ, u, v, r, t₁, t₂, t₃, t₄]`.
+type OdeState = SVector<f64, 10>;
 
 impl Plant {
     /// A plant at rest at the configured pose at `start_time`, with zero command and current,
@@ -228,18 +330,28 @@ impl Plant {
             nu: Vector3::zeros(),
             command: Vector3::zeros(),
             current: Vector2::zeros(),
+            thrusts: Vector4::zeros(),
             measurement: Measurement {
                 eta: Vector3::zeros(),
                 nu: Vector3::zeros(),
             },
+            history: VecDeque::new(),
             rng: Pcg64::seed_from_u64(config.seed),
         };
-        state.measurement = measure(&config.noise, &state.eta, &state.nu, &mut state.rng);
-        Ok(Self {
+        if config.measurement_delay > 0.0 {
+            state.history.push_back(PastState {
+                time: start_time,
+                eta: state.eta,
+                nu: state.nu,
+            });
+        }
+        let mut plant = Self {
             config,
             layout: ThrusterLayout::default(),
             state,
-        })
+        };
+        plant.take_measurement();
+        Ok(plant)
     }
 
     /// The configuration.
@@ -267,10 +379,23 @@ impl Plant {
         self.state.current = current;
     }
 
-    /// What the propellers deliver for the present command.
+    /// The allocation of the present command: the thrusts the propellers are driven towards.
     pub fn allocation(&self) -> Allocation {
         self.layout
             .allocate(&self.state.command, self.config.thrust_max)
+    }
+
+    /// What the propellers deliver now: each propeller's thrust and `τ_applied = B t`. With an
+    /// instantaneous response this is the present command's allocation (it follows a new
+    /// command at once); otherwise the lagged thrusts of the state.
+    pub fn delivered(&self) -> (Vector4<f64>, Vector3<f64>) {
+        if self.config.thruster_time_constant == 0.0 {
+            let allocation = self.allocation();
+            (allocation.thrusts, allocation.delivered)
+        } else {
+            let thrusts = self.state.thrusts;
+            (thrusts, self.layout.matrix() * thrusts)
+        }
     }
 
     /// Velocity relative to the water, body frame.
@@ -280,7 +405,7 @@ impl Plant {
 
     /// The hydrodynamic force on the body now, body frame `[N, N, N·m]`.
     pub fn hydro_force(&self) -> Vector3<f64> {
-        surrogate_hydro_force(&self.config.damping, &self.relative_velocity())
+        plant_hydro_force(&self.config, &self.relative_velocity())
     }
 
     /// Advances by `h` seconds (finite, > 0) and takes the next measurement.
@@ -294,7 +419,9 @@ impl Plant {
                 requirement: "finite and > 0",
             });
         }
-        let tau = self.allocation().delivered;
+        let target = self.allocation().thrusts;
+        let lag = self.config.thruster_time_constant;
+        let b = *self.layout.matrix();
         let inertia = Matrix3::from_diagonal(&Vector3::new(
             self.config.mass,
             self.config.mass,
@@ -304,16 +431,21 @@ impl Plant {
             .try_inverse()
             .expect("a validated configuration has positive inertia");
         let current = self.state.current;
-        let table = &self.config.damping;
+        let config = &self.config;
         let rhs = |s: &OdeState| -> OdeState {
             let eta = s.fixed_rows::<3>(0).into_owned();
             let nu = s.fixed_rows::<3>(3).into_owned();
+            let thrusts = s.fixed_rows::<4>(6).into_owned();
             let nu_r = relative_velocity(&eta, &nu, &current);
             let eta_dot = kinematics(eta.z) * nu;
-            let nu_dot = inverse_inertia * (tau + surrogate_hydro_force(table, &nu_r));
+            let nu_dot = inverse_inertia * (b * thrusts + plant_hydro_force(config, &nu_r));
             let mut d = OdeState::zeros();
             d.fixed_rows_mut::<3>(0).copy_from(&eta_dot);
             d.fixed_rows_mut::<3>(3).copy_from(&nu_dot);
+            if lag > 0.0 {
+                d.fixed_rows_mut::<4>(6)
+                    .copy_from(&((target - thrusts) / lag));
+            }
             d
         };
         let n = (h / SUB_STEP * (1.0 - 1e-12)).ceil().max(1.0);
@@ -321,6 +453,14 @@ impl Plant {
         let mut s = OdeState::zeros();
         s.fixed_rows_mut::<3>(0).copy_from(&self.state.eta);
         s.fixed_rows_mut::<3>(3).copy_from(&self.state.nu);
+        let start_thrusts = if lag > 0.0 {
+            self.state.thrusts
+        } else {
+            target
+        };
+        s.fixed_rows_mut::<4>(6).copy_from(&start_thrusts);
+        let delayed = self.config.measurement_delay > 0.0;
+        let mut history = self.state.history.clone();
         for i in 0..n as u64 {
             let k1 = rhs(&s);
             let k2 = rhs(&(s + k1 * (0.5 * dt)));
@@ -332,13 +472,49 @@ impl Plant {
                     after: (i + 1) as f64 * dt,
                 });
             }
+            if delayed {
+                history.push_back(PastState {
+                    time: self.state.time + (i + 1) as f64 * dt,
+                    eta: s.fixed_rows::<3>(0).into_owned(),
+                    nu: s.fixed_rows::<3>(3).into_owned(),
+                });
+            }
         }
         let state = &mut self.state;
         state.eta = s.fixed_rows::<3>(0).into_owned();
         state.nu = s.fixed_rows::<3>(3).into_owned();
+        state.thrusts = s.fixed_rows::<4>(6).into_owned();
         state.time += h;
-        state.measurement = measure(&self.config.noise, &state.eta, &state.nu, &mut state.rng);
+        state.history = history;
+        self.take_measurement();
         Ok(())
+    }
+
+    /// Draws the measurement at the present time: the true state `measurement_delay` ago
+    /// (interpolated between sub-steps; the initial state before the start) plus noise. Drops
+    /// the history no later measurement needs.
+    fn take_measurement(&mut self) {
+        let state = &mut self.state;
+        let (eta, nu) = if state.history.is_empty() {
+            (state.eta, state.nu)
+        } else {
+            let shown = state.time - self.config.measurement_delay;
+            while state.history.len() > 1 && state.history[1].time <= shown {
+                state.history.pop_front();
+            }
+            let older = state.history[0];
+            match state.history.get(1) {
+                Some(newer) if shown > older.time => {
+                    let w = (shown - older.time) / (newer.time - older.time);
+                    (
+                        older.eta + (newer.eta - older.eta) * w,
+                        older.nu + (newer.nu - older.nu) * w,
+                    )
+                }
+                _ => (older.eta, older.nu),
+            }
+        };
+        state.measurement = measure(&self.config.noise, &eta, &nu, &mut state.rng);
     }
 }
 

@@ -34,12 +34,32 @@ pub fn run_scenario(
     noise: NoiseStd,
     seed: u64,
 ) -> Run {
-    let config = ControllerConfig::default();
     let plant_config = PlantConfig {
-        initial_pose: trajectory.sample(0.0).eta,
         noise,
         seed,
         ..PlantConfig::default()
+    };
+    run_configured(
+        ControllerConfig::default(),
+        plant_config,
+        mode,
+        trajectory,
+        current,
+    )
+}
+
+/// Runs a built-in scenario with the given controller and plant configurations (the plant's
+/// initial pose is set to the trajectory's start).
+pub fn run_configured(
+    config: ControllerConfig,
+    plant_config: PlantConfig,
+    mode: Mode,
+    trajectory: Trajectory,
+    current: Vector2<f64>,
+) -> Run {
+    let plant_config = PlantConfig {
+        initial_pose: trajectory.sample(0.0).eta,
+        ..plant_config
     };
     let mut plant = Plant::new(plant_config, 0.0).unwrap();
     plant.set_current(current);

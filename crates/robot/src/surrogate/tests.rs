@@ -245,6 +245,9 @@ fn a_snapshot_reproduces_the_run_exactly_including_noise() {
         yaw_rate: 0.02,
     };
     config.seed = 42;
+    config.thruster_time_constant = 0.2;
+    config.measurement_delay = 0.15;
+    config.flow_angle_damping = 1.0;
     let mut plant = Plant::new(config, 0.0).unwrap();
     plant.set_command(Vector3::new(1.2, -0.4, 0.03));
     plant.set_current(Vector2::new(0.2, 0.2));
@@ -307,4 +310,93 @@ fn bad_parameters_and_steps_are_refused() {
         Err(RobotError::NonFiniteState { .. })
     ));
     assert_eq!(plant.state(), &before);
+}
+
+#[test]
+fn thrust_follows_the_command_with_the_configured_lag() {
+    let config = PlantConfig {
+        thruster_time_constant: 0.2,
+        ..PlantConfig::default()
+    };
+    let mut plant = Plant::new(config, 0.0).unwrap();
+    plant.set_command(Vector3::new(1.0, 0.0, 0.0));
+    // Nothing is delivered before the propellers spin up.
+    assert_eq!(plant.delivered().1, Vector3::zeros());
+    plant.advance(0.2).unwrap();
+    // One time constant: 1 - 1/e of the step.
+    let expected = 1.0 - (-1.0f64).exp();
+    assert!((plant.delivered().1.x - expected).abs() < 1e-9);
+    assert!(plant.delivered().1.yz().norm() < 1e-12);
+    let allocated = plant.allocation().thrusts;
+    assert!((plant.delivered().0 - allocated * expected).amax() < 1e-9);
+    // The lag changes the transient, not the terminal speed of Eq. 37.
+    run(&mut plant, 40.0, 0.1);
+    let speed = terminal_speed(PAPER_STATIC.a, PAPER_STATIC.b, 1.0);
+    assert!(((plant.state().nu.x - speed) / speed).abs() < 1e-3);
+}
+
+#[test]
+fn a_delayed_measurement_shows_the_state_of_that_age() {
+    let make = |delay| {
+        let config = PlantConfig {
+            measurement_delay: delay,
+            initial_pose: Vector3::new(0.5, -1.0, 0.3),
+            ..PlantConfig::default()
+        };
+        let mut plant = Plant::new(config, 0.0).unwrap();
+        plant.set_command(Vector3::new(1.5, -0.8, 0.05));
+        plant.set_current(Vector2::new(0.1, 0.2));
+        plant
+    };
+    // The reference run steps at 0.05 s and keeps every true state.
+    let mut reference = make(0.0);
+    let mut truth = vec![(reference.state().eta, reference.state().nu)];
+    for _ in 0..80 {
+        reference.advance(0.05).unwrap();
+        truth.push((reference.state().eta, reference.state().nu));
+    }
+    for (delay, lag) in [(0.1, 2usize), (0.05, 1), (0.25, 5)] {
+        let mut plant = make(delay);
+        // Before the start the robot was at rest at its initial pose.
+        assert_eq!(plant.state().measurement.eta, Vector3::new(0.5, -1.0, 0.3));
+        for k in 1..=40usize {
+            plant.advance(0.1).unwrap();
+            let index = (2 * k).saturating_sub(lag);
+            let (eta, nu) = truth[index];
+            let m = plant.state().measurement;
+            assert!((m.eta - eta).norm() < 1e-9, "delay {delay} step {k}");
+            assert!((m.nu - nu).norm() < 1e-9, "delay {delay} step {k}");
+        }
+    }
+}
+
+#[test]
+fn damping_depends_on_the_flow_angle_as_characterised() {
+    let table = DampingTable::paper();
+    let config = PlantConfig {
+        flow_angle_damping: 1.0,
+        ..PlantConfig::default()
+    };
+    for (nu_r, factor) in [
+        (Vector3::new(0.2, 0.0, 0.0), 0.9551),
+        (Vector3::new(0.0, -0.2, 0.0), 0.9551),
+        (Vector3::new(-0.15, 0.15, 0.0), 1.0449),
+        // 30° and its mirror image 60° across the leg at 45°.
+        (
+            Vector3::new(0.2 * 30f64.to_radians().cos(), 0.2 * 0.5, 0.0),
+            1.0064,
+        ),
+        (Vector3::new(0.1, 0.1 * 3f64.sqrt(), 0.0), 1.0064),
+    ] {
+        let k = flow_angle_factor(&nu_r, 1.0);
+        assert!((k - factor).abs() < 1e-12, "{nu_r}: {k}");
+        let f = plant_hydro_force(&config, &nu_r);
+        let mean = surrogate_hydro_force(&table, &nu_r);
+        assert!((f.xy() - mean.xy() * factor).norm() < 1e-12);
+    }
+    // Half-way between 0° and 15° by linear interpolation; the weight scales the variation.
+    let nu_r = Vector3::new(7.5f64.to_radians().cos(), 7.5f64.to_radians().sin(), 0.0);
+    assert!((flow_angle_factor(&nu_r, 1.0) - 0.95795).abs() < 1e-12);
+    assert!((flow_angle_factor(&nu_r, 0.5) - (1.0 + 0.5 * (0.95795 - 1.0))).abs() < 1e-12);
+    assert_eq!(flow_angle_factor(&nu_r, 0.0), 1.0);
 }
