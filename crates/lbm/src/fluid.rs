@@ -542,7 +542,8 @@ impl<R: Real> Fluid<R> {
                     }
                     let here = signed([x, y, z]);
                     for q in 1..Q {
-                        if !self.is_fluid(shifted(here, q, -1)) {
+                        let source = shifted(here, q, -1);
+                        if !self.is_fluid(source) && !self.by_periodic_copy([x, y, z], q, source) {
                             links.push(self.link([x, y, z], q));
                         }
                     }
@@ -557,6 +558,20 @@ impl<R: Real> Fluid<R> {
         self.pre = pass(|l| (l.pre_dst, l.pre_src, l.term));
         self.post = pass(|l| (l.post_dst, l.post_src, l.term));
         self.link_values = vec![R::ZERO; links.len()];
+    }
+
+    /// Whether the incoming `q` at `cell`, whose raw source is `source`, comes through a
+    /// periodic y or z face alone from a fluid cell: then [`Self::apply_links`] moves it with
+    /// whole rows or slot-planes instead of a link.
+    fn by_periodic_copy(&self, cell: [usize; 3], q: usize, source: [i64; 3]) -> bool {
+        let size = self.config.size;
+        let outside: Vec<usize> = (0..3)
+            .filter(|&a| source[a] < 0 || source[a] >= size[a] as i64)
+            .collect();
+        let (dir, _, wall) = pull_rule(&self.config.faces, size, cell, q, |s| self.is_solid(s));
+        matches!(outside[..], [a] if a > 0 && self.config.faces[2 * a] == Boundary::Periodic)
+            && dir == q
+            && wall.is_none()
     }
 
     /// The link of the incoming population `q` at fluid `cell` from the pull rule.
@@ -596,9 +611,12 @@ impl<R: Real> Fluid<R> {
             wall_terms,
             grid,
             steps,
+            config,
             ..
         } = self;
-        let pass = if *steps % 2 == 1 { pre } else { post };
+        let odd_next = *steps % 2 == 1;
+        periodic_copies(f, *grid, &config.faces, odd_next);
+        let pass = if odd_next { pre } else { post };
         let values = &mut link_values[..pass.src.len()];
         let (read, terms) = (&*f, &*wall_terms);
         values
@@ -954,6 +972,47 @@ impl<R: Real> Fluid<R> {
     }
 }
 
+/// The periodic part of the link pass along y and z (see [`Fluid::apply_links`]): whole
+/// slot-planes (z) and rows (y) copied into the halo after an even step and back out of it
+/// after an odd one. Values that reach a halo row or plane through a second face, a wall or a
+/// solid cell are wrong here and overwritten by the links, which run afterwards.
+fn periodic_copies<R: Real>(f: &mut [R], grid: Grid, faces: &Faces, odd_next: bool) {
+    let [_, ny, nz] = grid.size.map(|n| n as i64);
+    // (destination, source) coordinate along the axis for direction component c of length n:
+    // after an even step the halo takes the wrapped cells' values, after an odd step the
+    // wrapped cells take the halo's
+    let pair = |c: i64, n: i64| {
+        let dst = if odd_next {
+            if c > 0 {
+                -1
+            } else {
+                n
+            }
+        } else if c > 0 {
+            0
+        } else {
+            n - 1
+        };
+        (dst, dst + c * n)
+    };
+    for q in 1..Q {
+        let [_, cy, cz] = C[q].map(i64::from);
+        let slot = if odd_next { opposite(q) } else { q };
+        if cz != 0 && faces[4] == Boundary::Periodic {
+            let (dst, src) = pair(cz, nz);
+            let from = grid.at(slot, [-1, -1, src]);
+            f.copy_within(from..from + grid.slot_plane(), grid.at(slot, [-1, -1, dst]));
+        }
+        if cy != 0 && faces[2] == Boundary::Periodic {
+            let (dst, src) = pair(cy, ny);
+            for z in 0..nz {
+                let from = grid.at(slot, [-1, src, z]);
+                f.copy_within(from..from + grid.px, grid.at(slot, [-1, dst, z]));
+            }
+        }
+    }
+}
+
 fn raw_moments(g: &[f64; Q]) -> (f64, [f64; 3]) {
     let rho = 1.0 + g.iter().sum::<f64>();
     let mut j = [0.0; 3];
@@ -1089,7 +1148,7 @@ fn span<R: Real, const TRT: bool, const LES: bool, const FORCED: bool, const COP
         let len = BLOCK.min(n - i);
         let mut g = [[R::ZERO; BLOCK]; Q];
         for q in 0..Q {
-            load(&mut g[q], &io[read[q]][i..], len);
+            copy_pieces(&mut g[q], &io[read[q]][i..], len);
         }
         if !COPY {
             // local, zero-padded inputs: the cell loop below runs over the whole block with
@@ -1097,7 +1156,7 @@ fn span<R: Real, const TRT: bool, const LES: bool, const FORCED: bool, const COP
             let mut f = [[R::ZERO; BLOCK]; 3];
             if FORCED {
                 for c in 0..3 {
-                    load(&mut f[c], &force[c][i..], len);
+                    copy_pieces(&mut f[c], &force[c][i..], len);
                     for v in &mut f[c] {
                         *v += ctx.body[c];
                     }
@@ -1131,46 +1190,28 @@ fn span<R: Real, const TRT: bool, const LES: bool, const FORCED: bool, const COP
         }
         // outgoing q goes where incoming q̄ came from
         for q in 0..Q {
-            store(&mut io[read[opposite(q)]][i..], &g[q], len);
+            copy_pieces(&mut io[read[opposite(q)]][i..], &g[q], len);
         }
         i += len;
     }
     bad
 }
 
-/// Copies `len` values to a block in constant-length pieces (whole block, 8, 1): inlined moves
-/// instead of `memmove` calls.
+/// Copies `len` values in constant-length pieces (a whole block, 8, 1): inlined moves instead
+/// of `memmove` calls.
 #[inline(always)]
-fn load<R: Real>(block: &mut [R; BLOCK], from: &[R], len: usize) {
+fn copy_pieces<R: Real>(to: &mut [R], from: &[R], len: usize) {
     if len == BLOCK {
-        block.copy_from_slice(&from[..BLOCK]);
+        to[..BLOCK].copy_from_slice(&from[..BLOCK]);
         return;
     }
     let mut k = 0;
     while k + 8 <= len {
-        block[k..k + 8].copy_from_slice(&from[k..k + 8]);
+        to[k..k + 8].copy_from_slice(&from[k..k + 8]);
         k += 8;
     }
     while k < len {
-        block[k] = from[k];
-        k += 1;
-    }
-}
-
-/// The inverse of [`load`].
-#[inline(always)]
-fn store<R: Real>(to: &mut [R], block: &[R; BLOCK], len: usize) {
-    if len == BLOCK {
-        to[..BLOCK].copy_from_slice(block);
-        return;
-    }
-    let mut k = 0;
-    while k + 8 <= len {
-        to[k..k + 8].copy_from_slice(&block[k..k + 8]);
-        k += 8;
-    }
-    while k < len {
-        to[k] = block[k];
+        to[k] = from[k];
         k += 1;
     }
 }
