@@ -123,9 +123,10 @@ pub struct StepLoads {
 /// crate keeps no clock): see [`RigidBody::step_observed`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
-    /// Marker placement and sampling, the enclosed-fluid sum, the implicit body solve and the
-    /// direct forcing (`lbm::ImmersedBoundary::apply`).
-    ImmersedBoundary,
+    /// Marker placement and sampling, the enclosed-fluid sum and the implicit body solve.
+    Coupling,
+    /// The direct forcing (`lbm::ImmersedBoundary::apply`).
+    Forcing,
     /// The lattice's stream-collide step.
     Fluid,
     /// The body update and the caller's bookkeeping until the next step.
@@ -249,8 +250,8 @@ impl RigidBody {
         self.step_observed(fluid, state, thrust, &mut |_| {})
     }
 
-    /// [`Self::step`], calling `enter` as each [`Phase`] begins (in the order immersed
-    /// boundary, fluid, body), so that a benchmark can time the phases of the real step.
+    /// [`Self::step`], calling `enter` as each [`Phase`] begins (in the order coupling,
+    /// forcing, fluid, body), so that a benchmark can time the phases of the real step.
     pub fn step_observed<R: Real>(
         &mut self,
         fluid: &mut Fluid<R>,
@@ -258,7 +259,7 @@ impl RigidBody {
         thrust: [f64; 3],
         enter: &mut impl FnMut(Phase),
     ) -> Result<StepLoads, RobotError> {
-        enter(Phase::ImmersedBoundary);
+        enter(Phase::Coupling);
         let units = *fluid.units();
         let dt = units.dt;
         self.place(state);
@@ -286,6 +287,7 @@ impl RigidBody {
             .ok_or(RobotError::NonFiniteState { after: 0.0 })?;
         let q: [f64; 3] = q_new.into();
         self.set_marker_velocities(state, q);
+        enter(Phase::Forcing);
         let load = self.ib.apply(fluid, &self.markers, state.position)?;
         enter(Phase::Fluid);
         fluid.step()?;

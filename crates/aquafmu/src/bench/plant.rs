@@ -7,8 +7,9 @@
 //! simulated seconds per wall second (the total, and the median over the communication steps,
 //! which neighbours on the shared machine disturb less). The phases are timed inside the real
 //! plant step ([`LbmPlant::advance_observed`] announces them, this clock times them): the
-//! immersed boundary (marker sampling, enclosed-fluid sum, implicit body solve, direct
-//! forcing), the lattice step, and the rest (body update, bookkeeping, measurement).
+//! immersed boundary — the coupling (marker sampling, enclosed-fluid sum, implicit body solve)
+//! and the direct forcing (`lbm::ImmersedBoundary::apply`) — the lattice step, and the rest
+//! (body update, bookkeeping, measurement).
 //! Target: RTF ≥ 1 on 2 cores, ≥ 2 with an IB share ≤ 15 % (issue 7); the machine is shared,
 //! so the load average is reported.
 
@@ -32,8 +33,12 @@ struct Report {
     realtime_factor: f64,
     /// Simulated over wall seconds of the median communication step.
     realtime_factor_median: f64,
-    /// Share of the wall time in the immersed-boundary phase.
+    /// Share of the wall time in the immersed boundary (coupling and forcing).
     ib_share: f64,
+    /// Its coupling part (sampling, enclosed-fluid sum, body solve).
+    coupling_share: f64,
+    /// Its forcing part (`lbm::ImmersedBoundary::apply`).
+    forcing_share: f64,
     /// Share of the wall time in the lattice step.
     fluid_share: f64,
     lattice_dt_s: f64,
@@ -53,27 +58,24 @@ struct Report {
 }
 
 /// Accumulates wall time per [`Phase`] from the plant's phase announcements.
+#[derive(Default)]
 struct PhaseClock {
     current: Option<(Phase, Instant)>,
-    immersed_boundary: Duration,
+    coupling: Duration,
+    forcing: Duration,
     fluid: Duration,
 }
 
 impl PhaseClock {
-    fn new() -> Self {
-        Self {
-            current: None,
-            immersed_boundary: Duration::ZERO,
-            fluid: Duration::ZERO,
-        }
-    }
-
     fn enter(&mut self, next: Option<Phase>) {
         let now = Instant::now();
-        match self.current {
-            Some((Phase::ImmersedBoundary, since)) => self.immersed_boundary += now - since,
-            Some((Phase::Fluid, since)) => self.fluid += now - since,
-            Some((Phase::Body, _)) | None => {}
+        if let Some((phase, since)) = self.current {
+            match phase {
+                Phase::Coupling => self.coupling += now - since,
+                Phase::Forcing => self.forcing += now - since,
+                Phase::Fluid => self.fluid += now - since,
+                Phase::Body => {}
+            }
         }
         self.current = next.map(|p| (p, now));
     }
@@ -91,7 +93,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         plant.advance(STEP)?;
     }
     let steps_before = plant.scalars().lattice_steps;
-    let mut clock = PhaseClock::new();
+    let mut clock = PhaseClock::default();
     let mut step_walls = Vec::with_capacity(TIMED_STEPS);
     let start = Instant::now();
     for _ in 0..TIMED_STEPS {
@@ -105,7 +107,8 @@ pub fn run(json: bool) -> anyhow::Result<()> {
     let median_step = step_walls[step_walls.len() / 2];
     let lattice_steps = plant.scalars().lattice_steps - steps_before;
     let simulated = TIMED_STEPS as f64 * STEP;
-    let ib = clock.immersed_boundary.as_secs_f64();
+    let (coupling, forcing) = (clock.coupling.as_secs_f64(), clock.forcing.as_secs_f64());
+    let ib = coupling + forcing;
     let fluid = clock.fluid.as_secs_f64();
     let updates = cells as f64 * lattice_steps as f64;
 
@@ -115,6 +118,8 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         realtime_factor: simulated / wall,
         realtime_factor_median: STEP / median_step,
         ib_share: ib / wall,
+        coupling_share: coupling / wall,
+        forcing_share: forcing / wall,
         fluid_share: fluid / wall,
         lattice_dt_s: plant.dt(),
         max_speed_m_s: max_speed,
@@ -151,9 +156,11 @@ pub fn run(json: bool) -> anyhow::Result<()> {
             report.lattice_steps
         );
         println!(
-            "immersed boundary {:.1} % ({:.0} us per step), lattice step {:.1} % ({:.1} MLUPS alone, {:.1} MLUPS for the plant)",
+            "immersed boundary {:.1} % ({:.0} us per step: coupling {:.1} %, forcing {:.1} %), lattice step {:.1} % ({:.1} MLUPS alone, {:.1} MLUPS for the plant)",
             100.0 * report.ib_share,
             report.ib_us_per_step,
+            100.0 * report.coupling_share,
+            100.0 * report.forcing_share,
             100.0 * report.fluid_share,
             report.fluid_mlups,
             report.mlups
