@@ -560,16 +560,16 @@ impl<R: Real> Fluid<R> {
         self.link_values = vec![R::ZERO; links.len()];
     }
 
-    /// Whether the incoming `q` at `cell`, whose raw source is `source`, comes through a
-    /// periodic y or z face alone from a fluid cell: then [`Self::apply_links`] moves it with
-    /// whole rows or slot-planes instead of a link.
+    /// Whether the incoming `q` at `cell`, whose raw source is `source`, comes through one
+    /// periodic face alone from a fluid cell: then [`Self::apply_links`] moves it with whole
+    /// slot-planes (z), rows (y) or row ends (x) instead of a link.
     fn by_periodic_copy(&self, cell: [usize; 3], q: usize, source: [i64; 3]) -> bool {
         let size = self.config.size;
         let outside: Vec<usize> = (0..3)
             .filter(|&a| source[a] < 0 || source[a] >= size[a] as i64)
             .collect();
         let (dir, _, wall) = pull_rule(&self.config.faces, size, cell, q, |s| self.is_solid(s));
-        matches!(outside[..], [a] if a > 0 && self.config.faces[2 * a] == Boundary::Periodic)
+        matches!(outside[..], [a] if self.config.faces[2 * a] == Boundary::Periodic)
             && dir == q
             && wall.is_none()
     }
@@ -972,12 +972,12 @@ impl<R: Real> Fluid<R> {
     }
 }
 
-/// The periodic part of the link pass along y and z (see [`Fluid::apply_links`]): whole
-/// slot-planes (z) and rows (y) copied into the halo after an even step and back out of it
-/// after an odd one. Values that reach a halo row or plane through a second face, a wall or a
+/// The periodic part of the link pass (see [`Fluid::apply_links`]): whole slot-planes (z),
+/// rows (y) and row ends (x) copied into the halo after an even step and back out of it after
+/// an odd one. Values that reach a halo row or plane through a second face, a wall or a
 /// solid cell are wrong here and overwritten by the links, which run afterwards.
 fn periodic_copies<R: Real>(f: &mut [R], grid: Grid, faces: &Faces, odd_next: bool) {
-    let [_, ny, nz] = grid.size.map(|n| n as i64);
+    let [nx, ny, nz] = grid.size.map(|n| n as i64);
     // (destination, source) coordinate along the axis for direction component c of length n:
     // after an even step the halo takes the wrapped cells' values, after an odd step the
     // wrapped cells take the halo's
@@ -996,7 +996,7 @@ fn periodic_copies<R: Real>(f: &mut [R], grid: Grid, faces: &Faces, odd_next: bo
         (dst, dst + c * n)
     };
     for q in 1..Q {
-        let [_, cy, cz] = C[q].map(i64::from);
+        let [cx, cy, cz] = C[q].map(i64::from);
         let slot = if odd_next { opposite(q) } else { q };
         if cz != 0 && faces[4] == Boundary::Periodic {
             let (dst, src) = pair(cz, nz);
@@ -1008,6 +1008,15 @@ fn periodic_copies<R: Real>(f: &mut [R], grid: Grid, faces: &Faces, odd_next: bo
             for z in 0..nz {
                 let from = grid.at(slot, [-1, src, z]);
                 f.copy_within(from..from + grid.px, grid.at(slot, [-1, dst, z]));
+            }
+        }
+        if cx != 0 && faces[0] == Boundary::Periodic {
+            let (dst, src) = pair(cx, nx);
+            for z in 0..nz {
+                for y in 0..ny {
+                    let row = grid.at(slot, [-1, y, z]);
+                    f[row + (dst + 1) as usize] = f[row + (src + 1) as usize];
+                }
             }
         }
     }
