@@ -208,6 +208,13 @@ impl FmuModel for PlantModel {
                 vr::F_HYDRO_X | vr::F_HYDRO_Y | vr::M_HYDRO_N => {
                     Some(lbm.hydro_force()[(vr - vr::F_HYDRO_X) as usize])
                 }
+                // The IB-LBM plant's propellers follow the command at once.
+                vr::TAU_APPLIED_X | vr::TAU_APPLIED_Y | vr::TAU_APPLIED_N => {
+                    Some(self.plant.allocation().delivered[(vr - vr::TAU_APPLIED_X) as usize])
+                }
+                vr::THRUST_1..=vr::THRUST_4 => {
+                    Some(self.plant.allocation().thrusts[(vr - vr::THRUST_1) as usize])
+                }
                 _ => None,
             };
             if let Some(v) = out {

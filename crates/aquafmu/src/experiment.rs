@@ -7,6 +7,12 @@
 //! σ = 0.01 rad, as `shared/paper/NOTES.md` chooses for the paper's "ten experiments"). All runs
 //! share the two loaded FMUs and go in parallel (rayon), one fresh pair of instances each.
 //!
+//! The surrogate plant runs with its realism switched on (`robot::surrogate`): propellers
+//! with a 0.2 s first-order thrust response, a camera latency of one 0.1 s frame (which the
+//! controller is told: `measurement_delay`), and the damping of the flow angle the
+//! IB-LBM characterisation found (±4.5 % about the table's angle mean). The IB-LBM plant has
+//! its own hydrodynamics and no latency, so `--fidelity lbm` sets all four to 0.
+//!
 //! The tracking error of a run is the true pose (plant `x`, `y`) minus the reference of
 //! `control::reference` at the same communication point; its mean absolute value over the
 //! whole run, averaged over the seeds, is what Tables 2-4 report. The "true disturbance"
@@ -192,6 +198,14 @@ pub const CONTROLLERS: [ControllerVariant; 4] = [
 const NOISE_POSITION_STD: f64 = 0.02;
 const NOISE_HEADING_STD: f64 = 0.01;
 
+/// Time constant of the propellers' thrust response in the surrogate runs, s (small ROV
+/// thrusters reach 63 % of a step in 0.1-0.3 s).
+const THRUSTER_TIME_CONSTANT: f64 = 0.2;
+/// Camera latency of the surrogate runs, s: one frame of the 10 Hz overhead tracking.
+const CAMERA_LATENCY: f64 = 0.1;
+/// Weight of the heading-dependent damping in the surrogate runs (1 = as characterised).
+const FLOW_ANGLE_DAMPING: f64 = 1.0;
+
 /// The outcome of one run.
 struct RunResult {
     scenario: usize,
@@ -325,13 +339,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ScenarioArg::All => "all",
         _ => SCENARIOS[scenarios[0]].name,
     };
+    let plant_note = match args.fidelity {
+        Fidelity::Surrogate => {
+            "Surrogate plant with a 0.2 s thruster lag, a 0.1 s camera latency (told to the \
+             controller) and per-angle damping"
+        }
+        Fidelity::Lbm => "IB-LBM plant",
+    };
     let mut markdown = format!(
         "Tracking experiments: `aquafmu experiment --scenario {scenario_name} --fidelity {} \
          --runs {}`. Mean absolute error of the true position against the reference over the \
-         whole run, mean ± standard deviation over the noise seeds; reduction against MPC. The \
-         plant model has no vision latency or thruster dynamics, so the absolute errors are \
-         several times smaller than the paper's (shared/paper/NOTES.md): compare reductions \
-         and ordering.\n\n",
+         whole run, mean ± standard deviation over the noise seeds; reduction against MPC. \
+         {plant_note}; the four controllers share every parameter (1 s pose filter included). \
+         The absolute errors are several times smaller than the paper's, whose plant was the \
+         CFD (results/experiments/README.md): compare reductions and ordering.\n\n",
         args.fidelity.name(),
         args.runs
     );
@@ -435,9 +456,22 @@ fn scenario_system(
     };
     component(&mut spec, "plant")?;
     component(&mut spec, "controller")?;
+    let realism = match fidelity {
+        Fidelity::Surrogate => 1.0,
+        Fidelity::Lbm => 0.0,
+    };
     let plant = spec.component_mut("plant").expect("checked above");
     for (name, value) in [
         ("fidelity", Value::Integer(fidelity.code())),
+        (
+            "thruster_time_constant",
+            Value::Real(realism * THRUSTER_TIME_CONSTANT),
+        ),
+        ("measurement_delay", Value::Real(realism * CAMERA_LATENCY)),
+        (
+            "flow_angle_damping",
+            Value::Real(realism * FLOW_ANGLE_DAMPING),
+        ),
         ("x0", Value::Real(start.x)),
         ("y0", Value::Real(start.y)),
         ("psi0", Value::Real(start.z)),
@@ -456,6 +490,10 @@ fn scenario_system(
     controller.parameters.insert(
         "trajectory".to_owned(),
         Value::Integer(scenario.trajectory_code),
+    );
+    controller.parameters.insert(
+        "measurement_delay".to_owned(),
+        Value::Real(realism * CAMERA_LATENCY),
     );
     Ok(System::new(&spec, source, cache)?)
 }
