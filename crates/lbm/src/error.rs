@@ -18,7 +18,8 @@ pub enum LbmError {
     },
     /// The flow field blew up: a NaN, a non-positive density or a velocity above the Mach limit.
     Diverged {
-        /// Time step at which it was detected (the state before it is kept).
+        /// Time step at which it was detected (the lattice then refuses further steps until
+        /// it is initialised or restored).
         step: u64,
         /// Simulated time in seconds at that step.
         time: f64,
