@@ -1,4 +1,9 @@
 //! `aquafmu cfd thrust --force F`: the thrust-velocity runs of the paper's Sec. 4.1 / Fig. 11.
+//!
+//! Each run writes its time series (`thrust_<F>N.csv`) and plot (`fig11_thrust_<F>N.png`),
+//! records its steady speed in `steady.csv` (one row per force and Δx, a rerun replaces its
+//! row) and redraws `fig11_steady_speeds.png` from all rows: steady speed against thrust, the
+//! IB-LBM runs beside the surrogate's curves with the identified table and the paper's Eq. 37.
 
 use std::fs;
 use std::path::PathBuf;
@@ -10,7 +15,7 @@ use plotters::prelude::*;
 use robot::damping::{damping_force, DampingTable};
 use robot::lbm_plant::{LbmPlant, LbmPlantConfig};
 use robot::surrogate::{Plant, PlantConfig};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Options of `aquafmu cfd thrust`.
 #[derive(clap::Args, Clone)]
@@ -30,6 +35,17 @@ pub struct ThrustArgs {
     /// Output directory for the time series (CSV) and the plot.
     #[arg(long, default_value = "results/characterize/thrust")]
     pub out: PathBuf,
+}
+
+/// One finished thrust case in `steady.csv` (the summary of every force run so far).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+struct SteadyRow {
+    force: f64,
+    dx: f64,
+    duration_s: f64,
+    steady_speed_lbm: f64,
+    drift_last_quarter: f64,
+    steady_speed_surrogate: f64,
 }
 
 #[derive(Serialize)]
@@ -117,6 +133,22 @@ pub fn thrust(args: &ThrustArgs, json: bool) -> anyhow::Result<()> {
         args.force,
         &rows,
     )?;
+    let rows_so_far = record_steady(
+        &args.out.join("steady.csv"),
+        SteadyRow {
+            force: args.force,
+            dx: args.dx,
+            duration_s: args.duration,
+            steady_speed_lbm: steady,
+            drift_last_quarter: drift,
+            steady_speed_surrogate: steady_surrogate,
+        },
+    )?;
+    plot_steady(
+        &args.out.join("fig11_steady_speeds.png"),
+        &rows_so_far,
+        &table,
+    )?;
     let report = ThrustReport {
         case: "thrust",
         force: args.force,
@@ -144,6 +176,90 @@ pub fn thrust(args: &ThrustArgs, json: bool) -> anyhow::Result<()> {
             wall_seconds
         );
     }
+    Ok(())
+}
+
+/// Adds `row` to the summary at `path` (replacing an earlier run of the same force and Δx)
+/// and returns all rows, sorted by force.
+fn record_steady(path: &std::path::Path, row: SteadyRow) -> anyhow::Result<Vec<SteadyRow>> {
+    let mut rows: Vec<SteadyRow> = if path.exists() {
+        csv::Reader::from_path(path)?
+            .deserialize()
+            .collect::<Result<_, _>>()
+            .with_context(|| format!("reading {}", path.display()))?
+    } else {
+        Vec::new()
+    };
+    let same = |r: &SteadyRow| (r.force - row.force).abs() < 1e-9 && (r.dx - row.dx).abs() < 1e-9;
+    rows.retain(|r| !same(r));
+    rows.push(row);
+    rows.sort_by(|a, b| a.force.total_cmp(&b.force).then(a.dx.total_cmp(&b.dx)));
+    let mut writer = csv::Writer::from_path(path)?;
+    for r in &rows {
+        writer.serialize(r)?;
+    }
+    writer.flush()?;
+    Ok(rows)
+}
+
+/// Fig. 11 in one panel: steady speed against thrust, the IB-LBM runs beside the surrogate
+/// with the identified table and with the paper's Eq. 37.
+fn plot_steady(
+    path: &std::path::Path,
+    rows: &[SteadyRow],
+    table: &DampingTable,
+) -> anyhow::Result<()> {
+    let f_max = rows.iter().map(|r| r.force).fold(2.0, f64::max) * 1.1;
+    let curve = |t: &DampingTable| -> Vec<(f64, f64)> {
+        let (a, b) = t.surge_at(0.0);
+        (0..=100)
+            .map(|i| {
+                let f = f_max * i as f64 / 100.0;
+                (f, terminal_speed(a, b, f))
+            })
+            .collect()
+    };
+    let ours = curve(table);
+    let paper = curve(&DampingTable::paper());
+    let u_max = paper.iter().chain(&ours).map(|p| p.1).fold(0.0, f64::max) * 1.1;
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Steady speed under a constant thrust", ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..f_max, 0.0..u_max)?;
+    chart
+        .configure_mesh()
+        .x_desc("surge thrust (N)")
+        .y_desc("steady surge speed (m/s)")
+        .draw()?;
+    let blue = RGBColor(31, 119, 180);
+    let orange = RGBColor(255, 127, 14);
+    let grey = RGBColor(120, 120, 120);
+    chart
+        .draw_series(LineSeries::new(ours, orange.stroke_width(2)))?
+        .label("surrogate, identified table")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], orange.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(paper, grey.stroke_width(2)))?
+        .label("surrogate, paper Eq. 37")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2)));
+    chart
+        .draw_series(
+            rows.iter()
+                .map(|r| Circle::new((r.force, r.steady_speed_lbm), 6, blue.filled())),
+        )?
+        .label("IB-LBM plant (channel)")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 5, blue.filled()));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()?;
+    root.present()?;
     Ok(())
 }
 
