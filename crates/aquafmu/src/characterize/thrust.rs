@@ -202,6 +202,70 @@ fn record_steady(path: &std::path::Path, row: SteadyRow) -> anyhow::Result<Vec<S
     Ok(rows)
 }
 
+const BLUE: RGBColor = RGBColor(31, 119, 180);
+const ORANGE: RGBColor = RGBColor(255, 127, 14);
+const GREY: RGBColor = RGBColor(120, 120, 120);
+
+/// A labelled curve: drawn as a line, or as dots.
+struct Curve {
+    label: &'static str,
+    colour: RGBColor,
+    points: Vec<(f64, f64)>,
+    dots: bool,
+}
+
+/// One speed chart from `(0, 0)` to `(x_max, y_max)` with the curves and a legend.
+fn speed_chart(
+    path: &std::path::Path,
+    caption: &str,
+    (x_desc, x_max): (&str, f64),
+    (y_desc, y_max): (&str, f64),
+    curves: Vec<Curve>,
+) -> anyhow::Result<()> {
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(caption, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x_max, 0.0..y_max)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .draw()?;
+    for curve in curves {
+        let colour = curve.colour;
+        if curve.dots {
+            chart
+                .draw_series(
+                    curve
+                        .points
+                        .into_iter()
+                        .map(|p| Circle::new(p, 6, colour.filled())),
+                )?
+                .label(curve.label)
+                .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
+        } else {
+            chart
+                .draw_series(LineSeries::new(curve.points, colour.stroke_width(2)))?
+                .label(curve.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
 /// Fig. 11 in one panel: steady speed against thrust, the IB-LBM runs beside the surrogate
 /// with the identified table and with the paper's Eq. 37.
 fn plot_steady(
@@ -222,45 +286,32 @@ fn plot_steady(
     let ours = curve(table);
     let paper = curve(&DampingTable::paper());
     let u_max = paper.iter().chain(&ours).map(|p| p.1).fold(0.0, f64::max) * 1.1;
-    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("Steady speed under a constant thrust", ("sans-serif", 22))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..f_max, 0.0..u_max)?;
-    chart
-        .configure_mesh()
-        .x_desc("surge thrust (N)")
-        .y_desc("steady surge speed (m/s)")
-        .draw()?;
-    let blue = RGBColor(31, 119, 180);
-    let orange = RGBColor(255, 127, 14);
-    let grey = RGBColor(120, 120, 120);
-    chart
-        .draw_series(LineSeries::new(ours, orange.stroke_width(2)))?
-        .label("surrogate, identified table")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], orange.stroke_width(2)));
-    chart
-        .draw_series(LineSeries::new(paper, grey.stroke_width(2)))?
-        .label("surrogate, paper Eq. 37")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2)));
-    chart
-        .draw_series(
-            rows.iter()
-                .map(|r| Circle::new((r.force, r.steady_speed_lbm), 6, blue.filled())),
-        )?
-        .label("IB-LBM plant (channel)")
-        .legend(move |(x, y)| Circle::new((x + 10, y), 5, blue.filled()));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()?;
-    root.present()?;
-    Ok(())
+    speed_chart(
+        path,
+        "Steady speed under a constant thrust",
+        ("surge thrust (N)", f_max),
+        ("steady surge speed (m/s)", u_max),
+        vec![
+            Curve {
+                label: "surrogate, identified table",
+                colour: ORANGE,
+                points: ours,
+                dots: false,
+            },
+            Curve {
+                label: "surrogate, paper Eq. 37",
+                colour: GREY,
+                points: paper,
+                dots: false,
+            },
+            Curve {
+                label: "IB-LBM plant (channel)",
+                colour: BLUE,
+                points: rows.iter().map(|r| (r.force, r.steady_speed_lbm)).collect(),
+                dots: true,
+            },
+        ],
+    )
 }
 
 fn plot(
@@ -270,44 +321,24 @@ fn plot(
 ) -> anyhow::Result<()> {
     let t_max = rows.last().map_or(1.0, |r| r.0);
     let u_max = rows.iter().map(|r| r.1.max(r.2)).fold(0.0, f64::max) * 1.15 + 1e-3;
-    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("Speed under a constant thrust of {force:.2} N"),
-            ("sans-serif", 22),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..t_max, 0.0..u_max)?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc("surge speed (m/s)")
-        .draw()?;
-    let blue = RGBColor(31, 119, 180);
-    let orange = RGBColor(255, 127, 14);
-    chart
-        .draw_series(LineSeries::new(
-            rows.iter().map(|r| (r.0, r.1)),
-            blue.stroke_width(2),
-        ))?
-        .label("IB-LBM plant (channel)")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(2)));
-    chart
-        .draw_series(LineSeries::new(
-            rows.iter().map(|r| (r.0, r.2)),
-            orange.stroke_width(2),
-        ))?
-        .label("surrogate (identified table)")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], orange.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()?;
-    root.present()?;
-    Ok(())
+    speed_chart(
+        path,
+        &format!("Speed under a constant thrust of {force:.2} N"),
+        ("time (s)", t_max),
+        ("surge speed (m/s)", u_max),
+        vec![
+            Curve {
+                label: "IB-LBM plant (channel)",
+                colour: BLUE,
+                points: rows.iter().map(|r| (r.0, r.1)).collect(),
+                dots: false,
+            },
+            Curve {
+                label: "surrogate (identified table)",
+                colour: ORANGE,
+                points: rows.iter().map(|r| (r.0, r.2)).collect(),
+                dots: false,
+            },
+        ],
+    )
 }
