@@ -278,6 +278,17 @@ impl Part {
         }
     }
 
+    /// Corners `[min, max]` of a box that contains the part.
+    fn bounding_box(&self) -> [[f64; 3]; 2] {
+        match *self {
+            Part::Dome { r } => [[-r, -r, 0.0], [r, r, r]],
+            Part::Cylinder { a, b, r } => [
+                core::array::from_fn(|k| a[k].min(b[k]) - r),
+                core::array::from_fn(|k| a[k].max(b[k]) + r),
+            ],
+        }
+    }
+
     /// Whether `x` lies inside the part by more than `margin`.
     fn contains_strictly(&self, x: [f64; 3], margin: f64) -> bool {
         match *self {
@@ -384,14 +395,24 @@ fn integrate_volume(parts: &[Part], d: &RobotDimensions) -> (f64, f64) {
     let z_lo = d.housing_height - d.housing_radius;
     let n_xy = (2.0 * extent / h).ceil() as usize;
     let n_z = ((d.shell_radius - z_lo) / h).ceil() as usize;
+    let boxes: Vec<[[f64; 3]; 2]> = parts.iter().map(Part::bounding_box).collect();
     let (mut volume, mut moment) = (0.0, 0.0);
+    let mut column: Vec<&Part> = Vec::with_capacity(parts.len());
     for i in 0..n_xy {
         let x = -extent + (i as f64 + 0.5) * h;
         for j in 0..n_xy {
             let y = -extent + (j as f64 + 0.5) * h;
+            // only the parts whose box the vertical line through (x, y) crosses
+            column.clear();
+            column.extend(parts.iter().zip(&boxes).filter_map(|(p, [lo, hi])| {
+                (lo[0] <= x && x <= hi[0] && lo[1] <= y && y <= hi[1]).then_some(p)
+            }));
+            if column.is_empty() {
+                continue;
+            }
             for k in 0..n_z {
                 let z = z_lo + (k as f64 + 0.5) * h;
-                if parts.iter().any(|p| p.contains_strictly([x, y, z], 0.0)) {
+                if column.iter().any(|p| p.contains_strictly([x, y, z], 0.0)) {
                     volume += h * h * h;
                     moment += h * h * h * (x * x + y * y);
                 }
