@@ -17,8 +17,6 @@
 //! add the inertia of the fluid enclosed by the markers, `ρ V dU_c/dt` (and its angular
 //! counterpart), as the internal-mass correction of Uhlmann (2005) / Feng & Michaelides.
 
-use std::collections::HashMap;
-
 use crate::fluid::{Boundary, Fluid};
 use crate::{LbmError, Real};
 
@@ -156,6 +154,9 @@ pub struct Load {
     pub torque: [f64; 3],
 }
 
+/// Marks a cell with no node in [`ImmersedBoundary`]'s slot map.
+const NO_SLOT: usize = usize::MAX;
+
 /// One Eulerian node in the support of the markers.
 #[derive(Debug, Clone, Copy)]
 struct Node {
@@ -170,7 +171,9 @@ struct Node {
 pub struct ImmersedBoundary {
     iterations: usize,
     gain: f64,
-    slots: HashMap<usize, usize>,
+    /// Node slot of each lattice cell (`NO_SLOT` outside the supports): a dense map, reset
+    /// after each use through the node list, instead of hashing every stencil entry.
+    slots: Vec<usize>,
     nodes: Vec<Node>,
     /// Per marker: 64 (node slot, weight) pairs.
     stencil: Vec<(usize, f64)>,
@@ -189,11 +192,19 @@ impl ImmersedBoundary {
         Ok(Self {
             iterations,
             gain,
-            slots: HashMap::new(),
+            slots: Vec::new(),
             nodes: Vec::new(),
             stencil: Vec::new(),
             marker_force: Vec::new(),
         })
+    }
+
+    /// Resets the slot map entries of the current nodes.
+    fn clear_slots(&mut self, size: [usize; 3]) {
+        for node in &self.nodes {
+            let [x, y, z] = node.cell;
+            self.slots[(z * size[1] + y) * size[0] + x] = NO_SLOT;
+        }
     }
 
     /// Force density [N/m³] of each marker from the last [`Self::apply`].
@@ -219,7 +230,10 @@ impl ImmersedBoundary {
         let size = fluid.size();
         let faces = fluid.config().faces;
         let body = fluid.body_lattice();
-        self.slots.clear();
+        let cells = size.iter().product();
+        if self.slots.len() != cells {
+            self.slots = vec![NO_SLOT; cells];
+        }
         self.nodes.clear();
         self.stencil.clear();
         self.marker_force.clear();
@@ -253,8 +267,8 @@ impl ImmersedBoundary {
                         inside = true;
                         let id = (cell[2] * size[1] + cell[1]) * size[0] + cell[0];
                         let next = self.nodes.len();
-                        let slot = *self.slots.entry(id).or_insert(next);
-                        if slot == next {
+                        if self.slots[id] == NO_SLOT {
+                            self.slots[id] = next;
                             let (rho, j) = fluid.lattice_moments(cell);
                             let f = fluid.force_lattice(cell);
                             let velocity =
@@ -266,17 +280,20 @@ impl ImmersedBoundary {
                                 force: [0.0; 3],
                             });
                         }
-                        self.stencil.push((slot, w));
+                        self.stencil.push((self.slots[id], w));
                     }
                 }
             }
             if !inside {
+                self.clear_slots(size);
                 return Err(LbmError::InvalidParameter(format!(
                     "marker {k} at {x:?} m has no fluid node in its kernel support"
                 )));
             }
             self.stencil.push((usize::MAX, 0.0)); // end of this marker's stencil
         }
+
+        self.clear_slots(size);
 
         // 2-3. (multi-)direct forcing, Jacobi sweeps
         let n = markers.len();
