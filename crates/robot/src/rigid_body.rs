@@ -49,7 +49,8 @@
 //! rattled at ±0.44 rad/s from step to step (bounded, so it looked like noise), and the
 //! energy that radiated doubled the drag the free robot felt at 0.05 m/s. The centred
 //! difference is the same rate for anything slower than a few steps and is blind to the
-//! period-two mode (`tests/released_robot.rs`).
+//! period-two mode (`tests/released_robot.rs`; in a probe the robot stayed smooth down to a
+//! mass of 1 kg, density ratios 0.12 in translation and 0.09 in yaw).
 //!
 //! The left-hand matrix is positive definite for any mass, and the markers then get the
 //! velocities of `q^{n+1}`; the solver's returned reaction equals `A - K q^{n+1}` to
