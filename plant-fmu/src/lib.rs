@@ -3,7 +3,10 @@
 //! The model is [`robot::surrogate::Plant`] (3-DOF horizontal rigid body, identified surrogate
 //! damping with a uniform current, four propellers in an X arrangement with per-propeller
 //! saturation, fixed 1 ms RK4 sub-steps inside any communication step, seeded Gaussian
-//! measurement noise); see the `robot` crate for the equations. This crate only adds:
+//! measurement noise; optionally a first-order thrust lag, a camera latency and
+//! heading-dependent damping: parameters `thruster_time_constant`, `measurement_delay`,
+//! `flow_angle_damping`, 0 by default); see the `robot` crate for the equations. This crate
+//! only adds:
 //!
 //! - [`variables`]: the variable table (`INTERFACE.md` names and value references), the one
 //!   source of `modelDescription/aquafmu_plant.xml`;
@@ -15,8 +18,8 @@
 //! The damping table is read at instantiation from `resources/damping_table.json` inside the
 //! unpacked FMU (generated from `robot::damping::DampingTable::paper()`).
 //!
-//! `fidelity = 1` (IB-LBM) is declared but not implemented yet: `fmi2ExitInitializationMode`
-//! refuses it with `fmi2Error` and says so in the log.
+//! `fidelity = 1` is the IB-LBM plant [`robot::lbm_plant::LbmPlant`] (see [`model`]); the three
+//! realism parameters apply to the surrogate only.
 
 pub mod model;
 pub mod variables;

@@ -200,7 +200,7 @@ pub fn model_info() -> ModelInfo {
         Variable::integer_parameter(
             "fidelity",
             FIDELITY,
-            "0 = surrogate (identified model); 1 = IB-LBM (not available yet: refused at initialisation)",
+            "0 = surrogate (identified model); 1 = IB-LBM (CFD in the loop: lbm_dx, lbm_smagorinsky)",
             0,
         )
         .with_integer_range(0, 1),
