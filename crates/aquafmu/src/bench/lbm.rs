@@ -42,6 +42,8 @@ struct Report {
     stream_triad_gbs: f64,
     stream_triad_gbs_by_threads: Vec<(usize, f64)>,
     cases: Vec<Case>,
+    /// 1-minute load average at the end (the machine is shared: compare ratios, not figures).
+    load_average: Option<f64>,
 }
 
 /// Runs the benchmark.
@@ -68,10 +70,14 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         stream_triad_gbs: triad_of(2) / 1e9,
         stream_triad_gbs_by_threads: triad.iter().map(|(t, b)| (*t, b / 1e9)).collect(),
         cases,
+        load_average: super::load_average(),
     };
     if json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
+        if let Some(load) = report.load_average {
+            println!("load average {load:.2}");
+        }
         for (t, b) in &report.stream_triad_gbs_by_threads {
             println!("STREAM triad, {t} thread(s): {b:.2} GB/s (median)");
         }
