@@ -50,6 +50,9 @@ use crate::{Divergence, LbmError, Real, Units};
 /// Cells per block of the fast path.
 pub const BLOCK: usize = 32;
 
+/// Below this many values a link or periodic-copy pass runs on the calling thread.
+const PARALLEL_MIN: usize = 1 << 14;
+
 /// Marks a link without a wall term.
 const NO_TERM: u16 = u16::MAX;
 
@@ -617,18 +620,26 @@ impl<R: Real> Fluid<R> {
         let odd_next = *steps % 2 == 1;
         periodic_copies(f, *grid, &config.faces, odd_next);
         let pass = if odd_next { pre } else { post };
+        let value = |read: &[R], k: usize| {
+            let mut x = read[pass.src[k] as usize];
+            if pass.term[k] != NO_TERM {
+                x += wall_terms[usize::from(pass.term[k])];
+            }
+            x
+        };
+        if pass.src.len() < PARALLEL_MIN {
+            // small lattices: rayon's overhead would exceed the work (reads never alias writes)
+            for k in 0..pass.src.len() {
+                f[pass.dst[k] as usize] = value(f, k);
+            }
+            return;
+        }
         let values = &mut link_values[..pass.src.len()];
-        let (read, terms) = (&*f, &*wall_terms);
+        let read = &*f;
         values
             .par_iter_mut()
-            .zip(pass.src.par_iter().zip(pass.term.par_iter()))
-            .for_each(|(v, (&src, &term))| {
-                let mut x = read[src as usize];
-                if term != NO_TERM {
-                    x += terms[usize::from(term)];
-                }
-                *v = x;
-            });
+            .enumerate()
+            .for_each(|(k, v)| *v = value(read, k));
         let values = &*values;
         let plane = Q * grid.slot_plane();
         f.par_chunks_mut(plane).enumerate().for_each(|(z, chunk)| {
@@ -995,30 +1006,57 @@ fn periodic_copies<R: Real>(f: &mut [R], grid: Grid, faces: &Faces, odd_next: bo
         };
         (dst, dst + c * n)
     };
-    for q in 1..Q {
-        let [cx, cy, cz] = C[q].map(i64::from);
-        let slot = if odd_next { opposite(q) } else { q };
-        if cz != 0 && faces[4] == Boundary::Periodic {
-            let (dst, src) = pair(cz, nz);
-            let from = grid.at(slot, [-1, -1, src]);
-            f.copy_within(from..from + grid.slot_plane(), grid.at(slot, [-1, -1, dst]));
+    let slot_of = |q: usize| if odd_next { opposite(q) } else { q };
+    if faces[4] == Boundary::Periodic {
+        for q in (1..Q).filter(|&q| C[q][2] != 0) {
+            let (dst, src) = pair(i64::from(C[q][2]), nz);
+            let from = grid.at(slot_of(q), [-1, -1, src]);
+            f.copy_within(
+                from..from + grid.slot_plane(),
+                grid.at(slot_of(q), [-1, -1, dst]),
+            );
         }
-        if cy != 0 && faces[2] == Boundary::Periodic {
-            let (dst, src) = pair(cy, ny);
-            for z in 0..nz {
-                let from = grid.at(slot, [-1, src, z]);
-                f.copy_within(from..from + grid.px, grid.at(slot, [-1, dst, z]));
+    }
+    let (y_periodic, x_periodic) = (
+        faces[2] == Boundary::Periodic,
+        faces[0] == Boundary::Periodic,
+    );
+    if !(y_periodic || x_periodic) {
+        return;
+    }
+    // rows and row ends stay within a padded plane: one task per interior plane
+    let copy_rows = |chunk: &mut [R]| {
+        // index within the plane of slot q, row y, column x (domain coordinates)
+        let at = |q: usize, y: i64, x: i64| {
+            (q * grid.py + (y + 1) as usize) * grid.px + (x + 1) as usize
+        };
+        for q in 1..Q {
+            let [cx, cy, _] = C[q].map(i64::from);
+            let slot = slot_of(q);
+            if cy != 0 && y_periodic {
+                let (dst, src) = pair(cy, ny);
+                let from = at(slot, src, -1);
+                chunk.copy_within(from..from + grid.px, at(slot, dst, -1));
             }
-        }
-        if cx != 0 && faces[0] == Boundary::Periodic {
-            let (dst, src) = pair(cx, nx);
-            for z in 0..nz {
+            if cx != 0 && x_periodic {
+                let (dst, src) = pair(cx, nx);
                 for y in 0..ny {
-                    let row = grid.at(slot, [-1, y, z]);
-                    f[row + (dst + 1) as usize] = f[row + (src + 1) as usize];
+                    chunk[at(slot, y, dst)] = chunk[at(slot, y, src)];
                 }
             }
         }
+    };
+    let plane = Q * grid.slot_plane();
+    if (nz * (ny + nx)) as usize * Q < PARALLEL_MIN {
+        f.chunks_mut(plane)
+            .skip(1)
+            .take(nz as usize)
+            .for_each(copy_rows);
+    } else {
+        f.par_chunks_mut(plane)
+            .skip(1)
+            .take(nz as usize)
+            .for_each(copy_rows);
     }
 }
 
