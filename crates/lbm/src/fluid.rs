@@ -37,9 +37,10 @@
 //!
 //! Solid cells (optional mask) are bounced back from like no-slip walls; a wall beats the
 //! other rules on a diagonal link. Each such *link* (fluid cell, direction whose source is a
-//! halo or solid cell) is precomputed once; between steps a serial pass writes its value
-//! where the next step reads it: after an even step into the halo location the odd step
-//! reads, after an odd step into the cell's own slot.
+//! halo or solid cell) is precomputed once; between steps a pass writes its value where the
+//! next step reads it: after an even step into the halo location the odd step reads, after an
+//! odd step into the cell's own slot. Links through one periodic face alone are whole
+//! slot-plane, row or row-end copies instead.
 
 use rayon::prelude::*;
 
