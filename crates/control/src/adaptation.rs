@@ -13,9 +13,10 @@
 //! 3. The equivalent current is `c = J(ψ) (ν̂ - ν_r)` (inertial frame), low-passed with a
 //!    time constant (the current is constant or slow; the inversion amplifies noise at small
 //!    forces, where the damping law is flat).
-//! 4. The model then evaluates the damping at `ν - J(ψ)ᵀc` with coefficients interpolated at
-//!    the relative cross speeds — the plant's own law — which changes the linearisation `A_t`
-//!    and the reference input `τ_d`. `B_t = [0; M⁻¹]` is unaffected by the current.
+//! 4. The model then takes its damping coefficients at the relative cross speeds for `c`
+//!    and applies them to the ground velocity ([`crate::model::adapted_damping`]): this adapts
+//!    the linearisation `A_t` and the reference input `τ_d` (the paper's `A_t(F_dis)`), while
+//!    the current's push itself stays the ESO's compensation. `B_t = [0; M⁻¹]` is unaffected.
 
 use nalgebra::{Vector2, Vector3};
 use robot::damping::{damping_force, DampingTable};

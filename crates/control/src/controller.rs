@@ -6,7 +6,8 @@
 //!    sample, and gives the unexplained force `F̂` (body frame);
 //! 2. AMPC modes: `F̂` → equivalent current `ĉ` ([`crate::adaptation`]); the observer's
 //!    estimate is shifted by the change of the model, so model + estimate stay consistent;
-//! 3. the prediction model is the still-water one (`ĉ = 0`) or the adapted one, plus `F̂`
+//! 3. the prediction model is the still-water one (`ĉ = 0`) or the adapted one (damping
+//!    coefficients chosen for `ĉ`, [`crate::model::adapted_damping`]), plus `F̂`
 //!    (low-passed, see [`ControllerConfig::compensation_filter_time`]) as a known force over
 //!    the horizon in the compensating modes. Compensating inside the model (rather than
 //!    subtracting `F̂` from the MPC's output) keeps the final command within Eq. 29-30;
@@ -29,7 +30,8 @@ use serde::{Deserialize, Serialize};
 use crate::adaptation::equivalent_current;
 use crate::eso::{Eso, EsoDiscretisation};
 use crate::model::{
-    coefficients, damping, kinematics, relative_velocity, wrap_angle, ModelInputs, PredictionModel,
+    adapted_damping, coefficients, damping, kinematics, relative_velocity, wrap_angle, ModelInputs,
+    PredictionModel,
 };
 use crate::mpc::{HorizonStep, Mpc, QpStatus};
 use crate::params::{ControllerConfig, Mode, RobotParams};
@@ -263,10 +265,8 @@ impl Controller {
         } else {
             Vector2::zeros()
         };
-        let mut model_damping = damping(
-            &self.table,
-            &relative_velocity(psi_measured, &nu_hat, &current_before),
-        );
+        let mut model_damping =
+            adapted_damping(&self.table, psi_measured, &nu_hat, &current_before);
         let felt = model_damping - unexplained;
         let still_water = damping(&self.table, &nu_hat);
         let disturbance = still_water - felt;
@@ -283,10 +283,7 @@ impl Controller {
             let gain = self.config.sample_time
                 / (self.config.current_filter_time + self.config.sample_time);
             self.state.current += (raw - self.state.current) * gain;
-            let adapted = damping(
-                &self.table,
-                &relative_velocity(psi_measured, &nu_hat, &self.state.current),
-            );
+            let adapted = adapted_damping(&self.table, psi_measured, &nu_hat, &self.state.current);
             let change = adapted - model_damping;
             self.state
                 .eso

@@ -34,9 +34,11 @@
 //! - [`Mode::Mpc`]: still water (the table at the robot's own velocity, no current);
 //! - [`Mode::MpcEso`]: still water plus the observed force `F̂` as a known force over the
 //!   horizon (the compensation);
-//! - [`Mode::Ampc`]: the current speed inferred from `F̂` (the adaptation), which moves the
-//!   damping to the relative velocity and its coefficients to the relative cross speed;
-//! - [`Mode::AmpcEso`]: the adapted model plus the force the adapted model still misses.
+//! - [`Mode::Ampc`]: the current speed inferred from `F̂` (the adaptation) selects the damping
+//!   coefficients at the relative cross speeds, applied to the ground velocity (the paper's
+//!   `A_t(F_dis)`); the current's push is not modelled, so this mode alone keeps an offset;
+//! - [`Mode::AmpcEso`]: the adapted model plus the observed force `F̂` the adapted model misses
+//!   (chiefly the current's push): adaptation and observer complement each other.
 //!
 //! # What the tests measure (`cargo test --release -p aquafmu-control`)
 //!

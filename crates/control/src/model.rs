@@ -6,15 +6,18 @@
 //!
 //! ```text
 //! η̇ = J(ψ) ν,                      J(ψ) = [[cos ψ, -sin ψ, 0], [sin ψ, cos ψ, 0], [0, 0, 1]]
-//! M ν̇ = τ - D(ν_r) + J(ψ)ᵀ F_c,    ν_r = ν - J(ψ)ᵀ [c_x, c_y, 0]
+//! M ν̇ = τ - D_c(ν) + J(ψ)ᵀ F_c
 //! ```
 //!
-//! `M = diag(m, m, I_z)` (added mass and Coriolis terms neglected, as in the paper), `c` is the
-//! water current in the inertial frame, `F_c` a known extra force in the inertial frame (the
-//! ESO's compensation). The damping is the plant's: surge `a·u_r + b·u_r|u_r|` with `(a, b)`
-//! interpolated from the table at the water speed across the surge axis `|v_r|`, sway the same
-//! with `|u_r|`, yaw `a·r + b·r|r|`. With `c = 0` this is the still-water ("nominal") model;
-//! the adaptation sets `c` from the observed disturbance.
+//! `M = diag(m, m, I_z)` (added mass and Coriolis terms neglected, as in the paper), `F_c` a
+//! known extra force in the inertial frame (the ESO's compensation). The damping has the
+//! plant's law, surge `a·u + b·u|u|` with `(a, b)` interpolated from the table at the water
+//! speed across the surge axis, sway the same, yaw `a·r + b·r|r|`, applied to the ground
+//! velocity; `c` (a water current, inertial frame) only selects the coefficients, through the
+//! cross speeds of `ν_r = ν - J(ψ)ᵀ [c_x, c_y, 0]` ([`adapted_damping`]). With `c = 0` this is
+//! the still-water ("nominal") model; the adaptation sets `c` from the observed disturbance,
+//! which adapts `A_t` as the paper's AMPC does (Eq. 24, `A_t(F_dis)`), while the current's push
+//! itself is left to the ESO's compensation.
 
 use nalgebra::{Matrix3, Matrix6, Vector2, Vector3, Vector6};
 use robot::damping::{damping_force, DampingTable};
@@ -65,10 +68,31 @@ pub fn damping(table: &DampingTable, nu_r: &Vector3<f64>) -> Vector3<f64> {
     )
 }
 
+/// The model's damping for an assumed current (paper Eq. 24, `A_t(F_dis)`): the coefficients
+/// the table gives at the relative cross speeds, applied to the ground velocity `nu`.
+///
+/// The current only selects the coefficients; its push on the robot is not modelled here but
+/// is the ESO's compensation (`ModelInputs::force`), so adaptation and observer complement
+/// each other instead of both describing the same force. With no current this is `D(ν)`.
+pub fn adapted_damping(
+    table: &DampingTable,
+    psi: f64,
+    nu: &Vector3<f64>,
+    current: &Vector2<f64>,
+) -> Vector3<f64> {
+    let k = coefficients(table, &relative_velocity(psi, nu, current));
+    Vector3::new(
+        damping_force(k[0].0, k[0].1, nu.x),
+        damping_force(k[1].0, k[1].1, nu.y),
+        damping_force(k[2].0, k[2].1, nu.z),
+    )
+}
+
 /// The model's uncertain inputs: the current it assumes and the extra force it adds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ModelInputs {
-    /// Water current assumed by the model, inertial frame, m/s (zero: still-water model).
+    /// Water current the model's damping coefficients are chosen for, inertial frame, m/s
+    /// (zero: the still-water model); see [`adapted_damping`].
     pub current: Vector2<f64>,
     /// Known extra force `[F_x, F_y]` (inertial frame, N) and moment `N` (N·m), held over the
     /// horizon: the ESO's compensation.
@@ -94,10 +118,7 @@ impl PredictionModel<'_> {
 
     /// Damping the model predicts at heading `psi` and ground velocity `nu`, body frame.
     pub fn damping(&self, psi: f64, nu: &Vector3<f64>) -> Vector3<f64> {
-        damping(
-            self.table,
-            &relative_velocity(psi, nu, &self.inputs.current),
-        )
+        adapted_damping(self.table, psi, nu, &self.inputs.current)
     }
 
     /// The extra force in the body frame at heading `psi`.
@@ -186,6 +207,24 @@ mod tests {
         // Eq. 37 at 0.1 m/s: -0.0307·0.1 + 28.2862·0.01 = 0.279792 N; / 6.7 kg.
         assert!((xdot[3] + 0.279792 / 6.7).abs() < 1e-12);
         assert!((xdot[0] - 0.1).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_adapted_damping_takes_the_currents_coefficients_but_not_its_push() {
+        let table = DampingTable::paper();
+        // Heading 0, 0.1 m/s surge over ground, a 0.2 m/s current along Y.
+        let nu = Vector3::new(0.1, 0.0, 0.0);
+        let d = adapted_damping(&table, 0.0, &nu, &Vector2::new(0.0, 0.2));
+        let (a, b) = table.surge_at(0.2);
+        assert!((d.x - (a * 0.1 + b * 0.01)).abs() < 1e-12);
+        // The robot does not move sideways over ground, so the model feels no sway damping:
+        // the current's push is the observer's to compensate.
+        assert_eq!(d.y, 0.0);
+        // Without a current it is the still-water damping.
+        assert_eq!(
+            adapted_damping(&table, 0.0, &nu, &Vector2::zeros()),
+            damping(&table, &nu)
+        );
     }
 
     #[test]
