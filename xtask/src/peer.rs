@@ -557,14 +557,21 @@ fn render(records: &[Record]) -> String {
         .iter()
         .filter(|p| p.cpu_per_wall < 0.9 * p.threads as f64)
         .count();
-    if busiest > cores || sliced > 0 {
+    let runs = latest.peer.len();
+    if busiest > cores || 4 * sliced > runs {
         let _ = writeln!(
             md,
             "**Loaded machine**: load average up to {busiest:.1} on {cores} cores, {sliced} of \
-             {} peer runs time-sliced (cpu/wall < 0.9 × threads). Every figure here is lowered by \
-             the neighbours, the triad too (so percentages of the roofline can exceed 100 %); \
-             only the ratio is meaningful, and only roughly.\n",
-            latest.peer.len()
+             {runs} peer runs time-sliced (cpu/wall < 0.9 × threads). Every figure here is lowered \
+             by the neighbours, the triad too (so percentages of the roofline can exceed 100 %); \
+             only the ratio is meaningful, and only roughly.\n"
+        );
+    } else {
+        let _ = writeln!(
+            md,
+            "Quiet machine: load average at most {busiest:.1} on {cores} cores, {sliced} of {runs} \
+             peer runs time-sliced (cpu/wall < 0.9 × threads). With non-temporal stores (no \
+             write-allocate) a kernel can exceed the triad-counted roofline.\n"
         );
     }
     let _ = writeln!(
