@@ -350,7 +350,7 @@ fn write_outputs<R: Real>(
     }
     csv.flush()?;
     let mut vti = BufWriter::new(File::create(dir.join(format!("{stem}.vti")))?);
-    lbm::io::write_vti(&mut vti, &result.fluid.fields())?;
+    lbm::io::write_vti(&mut vti, &result.fluid.fields()?)?;
     let mut vtp = BufWriter::new(File::create(dir.join(format!("{stem}_markers.vtp")))?);
     lbm::io::write_vtp(
         &mut vtp,

@@ -891,8 +891,12 @@ impl<R: Real> Fluid<R> {
         }
     }
 
-    /// Density and velocity of every cell [SI].
-    pub fn fields(&self) -> Fields {
+    /// Density and velocity of every cell [SI], e.g. for the VTK writer; refused (with the
+    /// step's error) while the lattice holds a diverged state, so no NaN reaches an output file.
+    pub fn fields(&self) -> Result<Fields, LbmError> {
+        if let Some(err) = &self.diverged {
+            return Err(err.clone());
+        }
         let [nx, ny, nz] = self.config.size;
         let cells: Vec<_> = (0..nx * ny * nz)
             .into_par_iter()
@@ -908,12 +912,12 @@ impl<R: Real> Fluid<R> {
                 }
             })
             .collect();
-        Fields {
+        Ok(Fields {
             size: self.config.size,
             dx: self.config.units.dx,
             density: cells.iter().map(|m| m.density).collect(),
             velocity: cells.iter().map(|m| m.velocity).collect(),
-        }
+        })
     }
 
     /// Total mass in lattice units (Σ ρ over fluid cells, after streaming), for conservation

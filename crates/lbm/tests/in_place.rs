@@ -84,6 +84,12 @@ fn a_divergence_names_its_cell_and_stops_the_lattice_until_reinitialised() {
         err,
         "a diverged lattice refuses to step"
     );
+    assert_eq!(
+        fluid.fields().unwrap_err(),
+        err,
+        "nor does it hand out its fields"
+    );
     fluid.initialise(|_| [0.0; 3]);
     fluid.step().unwrap();
+    assert!(fluid.fields().is_ok());
 }
