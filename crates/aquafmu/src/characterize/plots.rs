@@ -4,7 +4,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::sweep::{fit, CharacterizeArgs, PlotPoint};
+use super::sweep::{fit, mean_0_45, select, CharacterizeArgs, Point};
 
 const SIZE: (u32, u32) = (900, 600);
 const COLOURS: [RGBColor; 6] = [
@@ -85,18 +85,6 @@ fn chart(
     Ok(())
 }
 
-fn series(points: &[PlotPoint], dx: f64, angle: f64, sway: f64) -> Vec<(f64, f64)> {
-    let mut v: Vec<(f64, f64)> = points
-        .iter()
-        .filter(|p| {
-            (p.0 - dx).abs() < 1e-9 && (p.1 - angle).abs() < 1e-9 && (p.3 - sway).abs() < 1e-9
-        })
-        .map(|p| (p.2, p.4))
-        .collect();
-    v.sort_by(|a, b| a.0.total_cmp(&b.0));
-    v
-}
-
 fn with_fit(label: String, pts: Vec<(f64, f64)>) -> Curve {
     let f = (pts.len() >= 3).then(|| {
         let f = fit(&pts);
@@ -106,13 +94,13 @@ fn with_fit(label: String, pts: Vec<(f64, f64)>) -> Curve {
 }
 
 /// Writes fig5a/5b/6a/7/8 and the resolution plot into `out`.
-pub fn all(out: &Path, args: &CharacterizeArgs, points: &[PlotPoint]) -> anyhow::Result<()> {
+pub fn all(out: &Path, args: &CharacterizeArgs, points: &[Point]) -> anyhow::Result<()> {
     let dx = args.dx;
     // Fig. 5a: damping vs surge speed per deflection angle
     let curves: Vec<Curve> = args
         .angles
         .iter()
-        .map(|&a| with_fit(format!("{a} deg"), series(points, dx, a, 0.0)))
+        .map(|&a| with_fit(format!("{a} deg"), select(points, dx, a, 0.0)))
         .collect();
     chart(
         &out.join("fig5a_damping_vs_speed.png"),
@@ -130,7 +118,7 @@ pub fn all(out: &Path, args: &CharacterizeArgs, points: &[PlotPoint]) -> anyhow:
                 .angles
                 .iter()
                 .filter_map(|&a| {
-                    series(points, dx, a, 0.0)
+                    select(points, dx, a, 0.0)
                         .into_iter()
                         .find(|p| (p.0 - u).abs() < 1e-9)
                         .map(|p| (a, p.1))
@@ -148,17 +136,7 @@ pub fn all(out: &Path, args: &CharacterizeArgs, points: &[PlotPoint]) -> anyhow:
         &curves,
     )?;
     // Fig. 6a: damping vs surge speed per sway disturbance (mean of 0 and 45 deg)
-    let mean = |v: f64| -> Vec<(f64, f64)> {
-        let a = series(points, dx, 0.0, v);
-        let b = series(points, dx, 45.0, v);
-        a.iter()
-            .filter_map(|&(u, f)| {
-                b.iter()
-                    .find(|q| (q.0 - u).abs() < 1e-9)
-                    .map(|q| (u, 0.5 * (f + q.1)))
-            })
-            .collect()
-    };
+    let mean = |v: f64| mean_0_45(points, dx, v);
     let disturbances: Vec<f64> = std::iter::once(0.0)
         .chain(args.disturbances.iter().copied())
         .collect();
@@ -231,7 +209,7 @@ pub fn all(out: &Path, args: &CharacterizeArgs, points: &[PlotPoint]) -> anyhow:
     let curves: Vec<Curve> = args
         .resolution
         .iter()
-        .map(|&d| with_fit(format!("dx = {d} m"), series(points, d, 0.0, 0.0)))
+        .map(|&d| with_fit(format!("dx = {d} m"), select(points, d, 0.0, 0.0)))
         .collect();
     chart(
         &out.join("resolution_study.png"),

@@ -43,7 +43,7 @@ pub struct CharacterizeArgs {
 
 /// One towed point.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
-struct Point {
+pub(super) struct Point {
     dx: f64,
     angle_deg: f64,
     surge: f64,
@@ -241,7 +241,7 @@ pub fn characterize(args: &CharacterizeArgs, json: bool) -> anyhow::Result<()> {
     }
     let summary = summarise(args, &points, command, plan.len());
     write_table(args, &summary, &points)?;
-    super::plots::all(&args.out, args, &points_for_plots(&points))?;
+    super::plots::all(&args.out, args, &points)?;
     if json {
         println!("{}", serde_json::to_string(&summary)?);
     } else {
@@ -254,17 +254,8 @@ fn join(v: &[f64]) -> String {
     v.iter().map(f64::to_string).collect::<Vec<_>>().join(",")
 }
 
-/// `(dx, angle, surge, sway, damping)` tuples for the plots.
-pub type PlotPoint = (f64, f64, f64, f64, f64);
-
-fn points_for_plots(points: &[Point]) -> Vec<PlotPoint> {
-    points
-        .iter()
-        .map(|p| (p.dx, p.angle_deg, p.surge, p.sway, p.damping))
-        .collect()
-}
-
-fn select(points: &[Point], dx: f64, angle: f64, sway: f64) -> Vec<(f64, f64)> {
+/// The `(surge, damping)` points of one grid, angle and sway speed, by surge speed.
+pub(super) fn select(points: &[Point], dx: f64, angle: f64, sway: f64) -> Vec<(f64, f64)> {
     let mut v: Vec<(f64, f64)> = points
         .iter()
         .filter(|p| key(p.dx, p.angle_deg, 0.0, p.sway) == key(dx, angle, 0.0, sway))
@@ -275,7 +266,7 @@ fn select(points: &[Point], dx: f64, angle: f64, sway: f64) -> Vec<(f64, f64)> {
 }
 
 /// Mean of the 0° and 45° forces at the speeds both have.
-fn mean_0_45(points: &[Point], dx: f64, sway: f64) -> Vec<(f64, f64)> {
+pub(super) fn mean_0_45(points: &[Point], dx: f64, sway: f64) -> Vec<(f64, f64)> {
     let a = select(points, dx, 0.0, sway);
     let b = select(points, dx, 45.0, sway);
     a.iter()
