@@ -37,6 +37,19 @@ pub struct Units {
 }
 
 impl Units {
+    /// Units for a lattice-unit problem (Δx = 1 m, U = 1 m/s mapped to `max_lattice_velocity`,
+    /// ρ₀ = 1000 kg/m³) with the viscosity chosen so that the relaxation time is `tau`: the
+    /// set-up of benchmarks and lattice-level tests.
+    pub fn lattice(tau: f64, max_lattice_velocity: f64) -> Result<Self, LbmError> {
+        Self::new(PhysicalParams {
+            viscosity: (tau - 0.5) / 3.0 / max_lattice_velocity,
+            density: 1000.0,
+            dx: 1.0,
+            max_velocity: 1.0,
+            max_lattice_velocity,
+        })
+    }
+
     /// Derives Δt from the Mach budget (see the module docs).
     pub fn new(p: PhysicalParams) -> Result<Self, LbmError> {
         let positive = [

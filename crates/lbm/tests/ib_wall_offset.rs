@@ -3,21 +3,12 @@
 //! by which the validation cases retract their markers.
 
 use lbm::cases::IB_WALL_OFFSET;
-use lbm::{
-    Boundary, Collision, Fluid, FluidConfig, ImmersedBoundary, Markers, PhysicalParams, Units,
-};
+use lbm::{Boundary, Collision, Fluid, FluidConfig, ImmersedBoundary, Markers, Units};
 
 /// Zeros of the least-squares parabola through the channel's core, relative to the planes.
 fn wall_offset(tau: f64, mdf: usize) -> (f64, f64) {
     let u_lat = 0.01;
-    let units = Units::new(PhysicalParams {
-        viscosity: (tau - 0.5) / 3.0 / u_lat,
-        density: 1000.0,
-        dx: 1.0,
-        max_velocity: 1.0,
-        max_lattice_velocity: u_lat,
-    })
-    .unwrap();
+    let units = Units::lattice(tau, u_lat).unwrap();
     let (nx, ny, nz) = (2usize, 32usize, 2usize);
     let (y0, y1) = (4.3, 24.3);
     let mut fluid = Fluid::<f64>::new(FluidConfig {

@@ -1,20 +1,13 @@
 //! Decay of a shear wave in a fully periodic box: exercises the unforced fast path (blocks of
 //! cells, periodic row ends) and checks the viscosity `ν = c_s² (τ - 1/2)` it produces.
 
-use lbm::{Boundary, Collision, Fluid, FluidConfig, PhysicalParams, Real, Units};
+use lbm::{Boundary, Collision, Fluid, FluidConfig, Real, Units};
 
 /// Measured over theoretical viscosity after `steps` steps of a sine wave u_x(y).
 fn viscosity_ratio<R: Real>(tau: f64, steps: usize) -> f64 {
     let n = 32;
     let u_lat = 0.01;
-    let units = Units::new(PhysicalParams {
-        viscosity: (tau - 0.5) / 3.0 / u_lat,
-        density: 1000.0,
-        dx: 1.0,
-        max_velocity: 1.0,
-        max_lattice_velocity: u_lat,
-    })
-    .unwrap();
+    let units = Units::lattice(tau, u_lat).unwrap();
     let mut fluid = Fluid::<R>::new(FluidConfig {
         size: [n, n, 4],
         units,

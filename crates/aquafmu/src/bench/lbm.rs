@@ -15,7 +15,7 @@
 
 use std::time::Instant;
 
-use lbm::{Boundary, Collision, Fluid, FluidConfig, PhysicalParams, Real, Units};
+use lbm::{Boundary, Collision, Fluid, FluidConfig, Real, Units};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -146,13 +146,7 @@ fn median(v: &mut [f64]) -> f64 {
 /// A periodic box with a shear wave, τ = 1/1.8 (the peer benchmark's ω = 1.8).
 fn periodic_box<R: Real>(cells: usize, collision: Collision) -> anyhow::Result<Fluid<R>> {
     let (u_lat, tau) = (0.05, 1.0 / 1.8);
-    let units = Units::new(PhysicalParams {
-        viscosity: (tau - 0.5) / 3.0 / u_lat,
-        density: 1000.0,
-        dx: 1.0,
-        max_velocity: 1.0,
-        max_lattice_velocity: u_lat,
-    })?;
+    let units = Units::lattice(tau, u_lat)?;
     let mut fluid = Fluid::<R>::new(FluidConfig {
         size: [cells; 3],
         units,
