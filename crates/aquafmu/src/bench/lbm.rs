@@ -11,7 +11,10 @@
 //!    copies and boundary-link pass, with no arithmetic ([`lbm::Fluid::free_streaming_step`]).
 //!
 //! Every figure is the median of 5 timed blocks of about 0.4 s after a warm-up (the machine
-//! is shared; medians resist the neighbours).
+//! is shared; medians resist the neighbours). All 24 cases take about 90 s; `--cells`,
+//! `--precision`, `--threads` and `--operator` (each a comma-separated list) time a subset,
+//! e.g. `aquafmu bench lbm --cells 128 --precision f32 --threads 2 --operator bgk`; the triad
+//! is then measured only for the selected thread counts.
 
 use std::time::Instant;
 
@@ -23,6 +26,90 @@ const SIZES: [usize; 3] = [64, 128, 192];
 const THREADS: [usize; 2] = [1, 2];
 const BLOCKS: usize = 5;
 const BLOCK_SECONDS: f64 = 0.4;
+
+/// Which cases `bench lbm` times: each list selects those values, an empty one all of them.
+#[derive(clap::Args, Default)]
+pub struct Selection {
+    /// `bench lbm`: box edges in cells [default: 64,128,192].
+    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u32).range(4..))]
+    cells: Vec<u32>,
+    /// `bench lbm`: storage precisions [default: f32,f64].
+    #[arg(long, value_enum, value_delimiter = ',')]
+    precision: Vec<Precision>,
+    /// `bench lbm`: rayon thread counts [default: 1,2].
+    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u32).range(1..))]
+    threads: Vec<u32>,
+    /// `bench lbm`: collision operators [default: bgk,les].
+    #[arg(long, value_enum, value_delimiter = ',')]
+    operator: Vec<Operator>,
+}
+
+/// The lattice's storage type.
+#[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
+enum Precision {
+    F32,
+    F64,
+}
+
+/// The collision operators timed.
+#[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
+enum Operator {
+    /// BGK (single relaxation time).
+    Bgk,
+    /// BGK + Smagorinsky LES (C_s = 0.16).
+    Les,
+}
+
+impl Operator {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Bgk => "bgk",
+            Self::Les => "les",
+        }
+    }
+
+    fn collision(self) -> Collision {
+        match self {
+            Self::Bgk => Collision::BGK,
+            Self::Les => Collision::bgk_les(0.16),
+        }
+    }
+}
+
+impl Selection {
+    /// No filter given: the full table.
+    pub fn is_everything(&self) -> bool {
+        self.cells.is_empty()
+            && self.precision.is_empty()
+            && self.threads.is_empty()
+            && self.operator.is_empty()
+    }
+
+    /// The selected values of one filter, or every value when it is empty.
+    fn or_all<T: Copy, U: Copy>(chosen: &[T], all: &[U], into: impl Fn(T) -> U) -> Vec<U> {
+        if chosen.is_empty() {
+            all.to_vec()
+        } else {
+            chosen.iter().map(|&c| into(c)).collect()
+        }
+    }
+
+    fn cells(&self) -> Vec<usize> {
+        Self::or_all(&self.cells, &SIZES, |c| c as usize)
+    }
+
+    fn threads(&self) -> Vec<usize> {
+        Self::or_all(&self.threads, &THREADS, |t| t as usize)
+    }
+
+    fn precisions(&self) -> Vec<Precision> {
+        Self::or_all(&self.precision, &[Precision::F32, Precision::F64], |p| p)
+    }
+
+    fn operators(&self) -> Vec<Operator> {
+        Self::or_all(&self.operator, &[Operator::Bgk, Operator::Les], |o| o)
+    }
+}
 
 #[derive(Serialize)]
 struct Case {
@@ -46,10 +133,12 @@ struct Report {
     load_average: Option<f64>,
 }
 
-/// Runs the benchmark.
-pub fn run(json: bool) -> anyhow::Result<()> {
+/// Runs the benchmark on the selected cases.
+pub fn run(json: bool, selection: &Selection) -> anyhow::Result<()> {
+    let threads_list = selection.threads();
+    let operators = selection.operators();
     let mut triad = Vec::new();
-    for threads in THREADS {
+    for &threads in &threads_list {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()?;
@@ -62,12 +151,23 @@ pub fn run(json: bool) -> anyhow::Result<()> {
             .map_or(f64::NAN, |(_, b)| *b)
     };
     let mut cases = Vec::new();
-    for cells in SIZES {
-        measure::<f32>(cells, &triad_of, &mut cases)?;
-        measure::<f64>(cells, &triad_of, &mut cases)?;
+    for cells in selection.cells() {
+        for precision in selection.precisions() {
+            let measure = match precision {
+                Precision::F32 => measure::<f32>,
+                Precision::F64 => measure::<f64>,
+            };
+            measure(cells, &threads_list, &operators, &triad_of, &mut cases)?;
+        }
     }
+    // the headline triad: 2 threads (both cores) unless the selection left them out
+    let headline_threads = if threads_list.contains(&2) {
+        2
+    } else {
+        threads_list.iter().copied().max().unwrap_or(1)
+    };
     let report = Report {
-        stream_triad_gbs: triad_of(2) / 1e9,
+        stream_triad_gbs: triad_of(headline_threads) / 1e9,
         stream_triad_gbs_by_threads: triad.iter().map(|(t, b)| (*t, b / 1e9)).collect(),
         cases,
         load_average: super::load_average(),
@@ -178,15 +278,18 @@ fn time_steps(cells: usize, mut step: impl FnMut() -> anyhow::Result<()>) -> any
     Ok(median(&mut rates))
 }
 
+/// Times the bare copy and the selected operators of one box size and precision.
 fn measure<R: Real>(
     cells: usize,
+    threads_list: &[usize],
+    operators: &[Operator],
     triad: &dyn Fn(usize) -> f64,
     out: &mut Vec<Case>,
 ) -> anyhow::Result<()> {
     let mut copy = Vec::new();
     {
         let mut fluid = periodic_box::<R>(cells, Collision::BGK)?;
-        for threads in THREADS {
+        for &threads in threads_list {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()?;
@@ -199,9 +302,9 @@ fn measure<R: Real>(
             copy.push(rate);
         }
     }
-    for (name, collision) in [("bgk", Collision::BGK), ("les", Collision::bgk_les(0.16))] {
-        let mut fluid = periodic_box::<R>(cells, collision)?;
-        for (t, threads) in THREADS.iter().enumerate() {
+    for &operator in operators {
+        let mut fluid = periodic_box::<R>(cells, operator.collision())?;
+        for (t, threads) in threads_list.iter().enumerate() {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(*threads)
                 .build()?;
@@ -211,7 +314,7 @@ fn measure<R: Real>(
                 cells,
                 precision: R::NAME,
                 threads: *threads,
-                operator: name,
+                operator: operator.name(),
                 mlups,
                 roofline_mlups: roofline,
                 bare_copy_mlups: copy[t],

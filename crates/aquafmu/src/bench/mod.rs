@@ -14,6 +14,9 @@ pub struct Args {
     /// Print one JSON document instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// `bench lbm` only: which cases to time (default: all of them).
+    #[command(flatten)]
+    pub lbm: lbm::Selection,
 }
 
 /// The benchmarks.
@@ -29,8 +32,11 @@ pub enum Target {
 
 /// Runs `aquafmu bench`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if !matches!(args.target, Target::Lbm) && !args.lbm.is_everything() {
+        anyhow::bail!("--cells, --precision, --threads and --operator apply to `bench lbm` only");
+    }
     match args.target {
-        Target::Lbm => lbm::run(args.json),
+        Target::Lbm => lbm::run(args.json, &args.lbm),
         Target::Controller => controller::run(args.json),
         Target::Plant => plant::run(args.json),
     }
