@@ -86,24 +86,66 @@ class FMU2LoggedSlave(FMU2Slave):
         self.freeInstance()
 
 
-@pytest.fixture(scope="session")
-def plant():
-    """The plant FMU, unpacked once per session."""
-    unpacked = Unpacked(fmu_path("aquafmu_plant"))
+def start(slave, unpacked, reals=None, integers=None, start_time=0.0):
+    """setupExperiment, the given Real and Integer values by name, initialisation."""
+    slave.setupExperiment(startTime=start_time)
+    slave.enterInitializationMode()
+    for name, value in (reals or {}).items():
+        slave.setReal([unpacked.vr[name]], [value])
+    for name, value in (integers or {}).items():
+        slave.setInteger([unpacked.vr[name]], [value])
+    slave.exitInitializationMode()
+
+
+def co_simulation_variables(unpacked, model_identifier):
+    """Checks what both FMUs declare alike (identifier, variable steps, FMU state) and returns
+    the model variables by name."""
+    md = unpacked.md
+    assert md.coSimulation.modelIdentifier == model_identifier
+    assert md.coSimulation.canHandleVariableCommunicationStepSize
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    return {v.name: v for v in md.modelVariables}
+
+
+def unpacked_once(model_identifier):
+    """Unpacks a built FMU for a fixture and removes the directory afterwards."""
+    unpacked = Unpacked(fmu_path(model_identifier))
     yield unpacked
     shutil.rmtree(unpacked.dir, ignore_errors=True)
 
 
+@pytest.fixture(scope="session")
+def plant():
+    """The plant FMU, unpacked once per session."""
+    yield from unpacked_once("aquafmu_plant")
+
+
+@pytest.fixture(scope="session")
+def controller():
+    """The controller FMU, unpacked once per session."""
+    yield from unpacked_once("aquafmu_controller")
+
+
 @pytest.fixture
-def open_plant(plant):
-    """Factory for plant instances that are freed after the test."""
+def open_slave():
+    """Factory for instances of an unpacked FMU that are freed after the test."""
     opened = []
 
-    def make(name="plant", logging_on=True):
-        slave = FMU2LoggedSlave(plant, name).open(logging_on)
+    def make(unpacked, name, logging_on=True):
+        slave = FMU2LoggedSlave(unpacked, name).open(logging_on)
         opened.append(slave)
         return slave
 
     yield make
     for slave in opened:
         slave.close()
+
+
+@pytest.fixture
+def open_plant(plant, open_slave):
+    """Factory for plant instances that are freed after the test."""
+
+    def make(name="plant", logging_on=True):
+        return open_slave(plant, name, logging_on)
+
+    return make

@@ -3,14 +3,13 @@ commands within their bounds, a closed loop with the plant FMU (the ordering of 
 under a cross current), FMU state, and sampling independent of the communication step."""
 
 import math
-import shutil
 
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
-from conftest import FMU2LoggedSlave, Unpacked, fmu_path
+from conftest import co_simulation_variables, start
 
 MEASUREMENTS = ["x_meas", "y_meas", "psi_meas", "u_meas", "v_meas", "r_meas"]
 COMMAND = ["tau_x", "tau_y", "tau_n"]
@@ -21,54 +20,12 @@ YAW_SCALE = math.sqrt(2.0) * 0.2
 THRUST_BOUND = 2.0 * math.sqrt(2.0) * 1.8
 
 
-@pytest.fixture(scope="module")
-def controller():
-    unpacked = Unpacked(fmu_path("aquafmu_controller"))
-    yield unpacked
-    shutil.rmtree(unpacked.dir, ignore_errors=True)
-
-
-@pytest.fixture(scope="module")
-def plant_fmu():
-    unpacked = Unpacked(fmu_path("aquafmu_plant"))
-    yield unpacked
-    shutil.rmtree(unpacked.dir, ignore_errors=True)
-
-
-@pytest.fixture
-def open_slave():
-    opened = []
-
-    def make(unpacked, name):
-        slave = FMU2LoggedSlave(unpacked, name).open(True)
-        opened.append(slave)
-        return slave
-
-    yield make
-    for slave in opened:
-        slave.close()
-
-
-def start(slave, fmu, reals=None, integers=None):
-    slave.setupExperiment(startTime=0.0)
-    slave.enterInitializationMode()
-    for name, value in (reals or {}).items():
-        slave.setReal([fmu.vr[name]], [value])
-    for name, value in (integers or {}).items():
-        slave.setInteger([fmu.vr[name]], [value])
-    slave.exitInitializationMode()
-
-
 def test_validate_fmu_reports_no_problem(controller):
     assert validate_fmu(str(controller.path)) == []
 
 
 def test_model_description_declares_the_interface(controller):
-    md = controller.md
-    assert md.coSimulation.modelIdentifier == "aquafmu_controller"
-    assert md.coSimulation.canHandleVariableCommunicationStepSize
-    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
-    by_name = {v.name: v for v in md.modelVariables}
+    by_name = co_simulation_variables(controller, "aquafmu_controller")
     for name in MEASUREMENTS + ["x_ref_in", "y_ref_in", "psi_ref_in"]:
         assert by_name[name].causality == "input"
     for name in OUTPUTS + ["qp_status"]:
@@ -103,18 +60,18 @@ def test_open_loop_command_towards_a_step_reference_respects_the_bounds(controll
     assert tau[-1, 0] == pytest.approx(THRUST_BOUND, rel=1e-6)
 
 
-def closed_loop(controller, plant_fmu, open_slave, mode, seconds=50.0):
+def closed_loop(controller, plant, open_slave, mode, seconds=50.0):
     """line02 (0.2 m/s current along Y), Gauss-Seidel as the bundled master: controller first."""
     c = open_slave(controller, f"controller{mode}")
-    p = open_slave(plant_fmu, f"plant{mode}")
+    p = open_slave(plant, f"plant{mode}")
     start(c, controller, integers={"mode": mode, "trajectory": 2})
-    start(p, plant_fmu, reals={"current_y": 0.2})
+    start(p, plant, reals={"current_y": 0.2})
     cv = [controller.vr[n] for n in MEASUREMENTS]
-    pv = [plant_fmu.vr[n] for n in MEASUREMENTS]
+    pv = [plant.vr[n] for n in MEASUREMENTS]
     tau_c = [controller.vr[n] for n in COMMAND]
-    tau_p = [plant_fmu.vr[n] for n in COMMAND]
+    tau_p = [plant.vr[n] for n in COMMAND]
     ref = [controller.vr["x_ref"], controller.vr["y_ref"]]
-    truth = [plant_fmu.vr["x"], plant_fmu.vr["y"]]
+    truth = [plant.vr["x"], plant.vr["y"]]
     errors, t, h = [], 0.0, 0.1
     for k in range(int(round(seconds / h))):
         t = k * h
@@ -127,9 +84,9 @@ def closed_loop(controller, plant_fmu, open_slave, mode, seconds=50.0):
     return np.mean(errors, axis=0), c
 
 
-def test_closed_loop_ampc_eso_beats_mpc_on_the_line_against_a_cross_current(controller, plant_fmu, open_slave):
-    mpc, _ = closed_loop(controller, plant_fmu, open_slave, 0)
-    ampc_eso, c = closed_loop(controller, plant_fmu, open_slave, 3)
+def test_closed_loop_ampc_eso_beats_mpc_on_the_line_against_a_cross_current(controller, plant, open_slave):
+    mpc, _ = closed_loop(controller, plant, open_slave, 0)
+    ampc_eso, c = closed_loop(controller, plant, open_slave, 3)
     # Same numbers as the Rust closed loop without noise: mpc 0.007/0.030 m, ampc_eso < 1 mm.
     assert ampc_eso[1] < 0.1 * mpc[1], (mpc, ampc_eso)
     assert ampc_eso[0] < mpc[0], (mpc, ampc_eso)

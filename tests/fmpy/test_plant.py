@@ -10,6 +10,8 @@ from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
+from conftest import co_simulation_variables, start
+
 FMI2_ERROR = 3
 
 OUTPUTS = [
@@ -31,17 +33,6 @@ def still_water_fit(plant):
     return fit["a"], fit["b"]
 
 
-def start(slave, plant, reals=None, integers=None, start_time=0.0):
-    """setupExperiment, parameters/inputs, initialisation."""
-    slave.setupExperiment(startTime=start_time)
-    slave.enterInitializationMode()
-    for name, value in (reals or {}).items():
-        slave.setReal([plant.vr[name]], [value])
-    for name, value in (integers or {}).items():
-        slave.setInteger([plant.vr[name]], [value])
-    slave.exitInitializationMode()
-
-
 def outputs(slave, plant):
     return slave.getReal([plant.vr[n] for n in OUTPUTS])
 
@@ -61,11 +52,7 @@ def test_validate_fmu_reports_no_problem(plant):
 
 
 def test_model_description_declares_the_interface(plant):
-    md = plant.md
-    assert md.coSimulation.modelIdentifier == "aquafmu_plant"
-    assert md.coSimulation.canHandleVariableCommunicationStepSize
-    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
-    by_name = {v.name: v for v in md.modelVariables}
+    by_name = co_simulation_variables(plant, "aquafmu_plant")
     for name in ["tau_x", "tau_y", "tau_n", "current_x", "current_y"]:
         assert by_name[name].causality == "input"
     for name in OUTPUTS:
@@ -146,9 +133,7 @@ def test_get_and_set_fmu_state_continue_identically(plant, open_plant):
     slave.freeFMUstate(state)
     assert isinstance(serialized, bytes) and len(serialized) > 0
     other = open_plant("restored")
-    other.setupExperiment(startTime=0.0)
-    other.enterInitializationMode()
-    other.exitInitializationMode()
+    start(other, plant)
     restored = other.deSerializeFMUstate(serialized)
     other.setFMUstate(restored)
     other.freeFMUstate(restored)

@@ -8,14 +8,12 @@ import math
 
 from fmpy.validation import validate_fmu
 
+from conftest import start
+
 
 def lbm_plant(plant, open_plant, name="lbm", current=(0.0, 0.0)):
     slave = open_plant(name)
-    slave.setupExperiment(startTime=0.0)
-    slave.enterInitializationMode()
-    slave.setInteger([plant.vr["fidelity"]], [1])
-    slave.setReal([plant.vr["lbm_dx"]], [0.1])
-    slave.exitInitializationMode()
+    start(slave, plant, reals={"lbm_dx": 0.1}, integers={"fidelity": 1})
     slave.setReal([plant.vr["tau_x"], plant.vr["current_x"], plant.vr["current_y"]],
                   [2.0, current[0], current[1]])
     return slave
@@ -24,6 +22,15 @@ def lbm_plant(plant, open_plant, name="lbm", current=(0.0, 0.0)):
 def outputs(plant, slave):
     names = ["x", "y", "psi", "u", "v", "r", "f_hydro_x", "f_hydro_y", "m_hydro_n"]
     return slave.getReal([plant.vr[n] for n in names])
+
+
+def continue_from(plant, slave, t, steps=5):
+    """`steps` steps of 0.1 s from t; the outputs after each."""
+    rows = []
+    for k in range(steps):
+        slave.doStep(t + 0.1 * k, 0.1)
+        rows.append(outputs(plant, slave))
+    return rows
 
 
 def test_validate_fmu_reports_no_problem_with_the_lbm_parameters(plant):
@@ -56,25 +63,14 @@ def test_state_round_trip_continues_identically(plant, open_plant):
         t += 0.1
     state = slave.getFMUstate()
     serialized = slave.serializeFMUstate(state)
-    reference = []
-    for k in range(5):
-        slave.doStep(t + 0.1 * k, 0.1)
-        reference.append(outputs(plant, slave))
+    reference = continue_from(plant, slave, t)
 
     slave.setFMUstate(state)
-    again = []
-    for k in range(5):
-        slave.doStep(t + 0.1 * k, 0.1)
-        again.append(outputs(plant, slave))
-    assert again == reference
+    assert continue_from(plant, slave, t) == reference
     slave.freeFMUstate(state)
 
     other = lbm_plant(plant, open_plant, name="other")
     restored = other.deSerializeFMUstate(serialized)
     other.setFMUstate(restored)
-    third = []
-    for k in range(5):
-        other.doStep(t + 0.1 * k, 0.1)
-        third.append(outputs(plant, other))
-    assert third == reference
+    assert continue_from(plant, other, t) == reference
     other.freeFMUstate(restored)
