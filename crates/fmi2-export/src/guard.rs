@@ -97,6 +97,18 @@ pub(crate) fn with_component(
     }
 }
 
+/// Why `pointer` cannot be the start of a C array of `n > 0` elements, if it cannot: NULL or
+/// misaligned.
+fn check_array<T>(pointer: *const T, n: usize, what: &str) -> Result<(), String> {
+    if pointer.is_null() {
+        Err(format!("{what} is NULL but {n} elements were announced"))
+    } else if !pointer.is_aligned() {
+        Err(format!("{what} is not aligned"))
+    } else {
+        Ok(())
+    }
+}
+
 /// A view of a C array: NULL with n = 0 is empty, NULL or misaligned with n > 0 an error.
 ///
 /// # Safety
@@ -108,15 +120,11 @@ pub(crate) unsafe fn array<'a, T>(
     what: &str,
 ) -> Result<&'a [T], String> {
     if n == 0 {
-        Ok(&[])
-    } else if pointer.is_null() {
-        Err(format!("{what} is NULL but {n} elements were announced"))
-    } else if !pointer.is_aligned() {
-        Err(format!("{what} is not aligned"))
-    } else {
-        // SAFETY: non-NULL and aligned, and the caller guarantees n valid elements.
-        Ok(unsafe { std::slice::from_raw_parts(pointer, n) })
+        return Ok(&[]);
     }
+    check_array(pointer, n, what)?;
+    // SAFETY: non-NULL and aligned, and the caller guarantees n valid elements.
+    Ok(unsafe { std::slice::from_raw_parts(pointer, n) })
 }
 
 /// A mutable view of a C array, with the same rules as [`array`].
@@ -130,15 +138,11 @@ pub(crate) unsafe fn array_mut<'a, T>(
     what: &str,
 ) -> Result<&'a mut [T], String> {
     if n == 0 {
-        Ok(&mut [])
-    } else if pointer.is_null() {
-        Err(format!("{what} is NULL but {n} elements were announced"))
-    } else if !pointer.is_aligned() {
-        Err(format!("{what} is not aligned"))
-    } else {
-        // SAFETY: non-NULL and aligned, and the caller guarantees n writable, unaliased elements.
-        Ok(unsafe { std::slice::from_raw_parts_mut(pointer, n) })
+        return Ok(&mut []);
     }
+    check_array(pointer.cast_const(), n, what)?;
+    // SAFETY: non-NULL and aligned, and the caller guarantees n writable, unaliased elements.
+    Ok(unsafe { std::slice::from_raw_parts_mut(pointer, n) })
 }
 
 /// A C string as UTF-8 text; `None` for NULL.
