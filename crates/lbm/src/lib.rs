@@ -8,6 +8,7 @@
 //! - [`ibm`]: the direct-forcing immersed boundary with Peskin's 4-point kernel (Eq. 18-22).
 //! - [`cases`]: the validation cases (Poiseuille, cylinder, sphere) shared by CLI and tests.
 //! - [`io`]: VTK writers (`.vti`, `.vtp`) working from read-only accessors.
+//! - [`pages`]: zeroed arrays on 2 MiB transparent huge pages, for the lattice.
 //!
 //! SI units at every public interface; lattice units inside. No FFI, no printing.
 #![forbid(unsafe_code)]
@@ -19,6 +20,7 @@ pub mod fluid;
 pub mod ibm;
 pub mod io;
 pub mod lattice;
+pub mod pages;
 mod real;
 pub mod units;
 
@@ -26,5 +28,6 @@ pub use collision::{Collision, Operator};
 pub use error::{Divergence, LbmError};
 pub use fluid::{Boundary, Faces, Fields, Fluid, FluidConfig, Moments, Sponge};
 pub use ibm::{ImmersedBoundary, Load, Markers};
+pub use pages::{huge_page_share, HugePageBuffer};
 pub use real::Real;
 pub use units::{PhysicalParams, Units};

@@ -2,13 +2,18 @@
 //!
 //! In one run, on the same machine:
 //! 1. a STREAM-style triad `a = b + s·c` over three 512 MiB `f64` arrays, 1 and 2 threads,
-//!    counted the STREAM way (24 bytes per element, write-allocate not counted);
+//!    counted the STREAM way (24 bytes per element, write-allocate not counted); the arrays
+//!    are [`HugePageBuffer`]s like the lattice's, so the roofline counts the bandwidth the
+//!    lattice can get (with 4 KiB pages the triad is about a sixth lower here);
 //! 2. the roofline `triad_bytes_per_s / (38 × sizeof(real))` (19 populations read and
 //!    written per cell update, write-allocate not counted), for the same thread count;
 //! 3. the solver's fused stream-collide step on a periodic box of 64³, 128³ and 192³ cells,
 //!    `f32` and `f64`, 1 and 2 threads, BGK and BGK + Smagorinsky LES;
 //! 4. the bare copy: the kernel's own in-place (AA-pattern) access pattern, row slices, block
 //!    copies and boundary-link pass, with no arithmetic ([`lbm::Fluid::free_streaming_step`]).
+//!
+//! Both report the share of their resident memory the OS put on 2 MiB pages (`AnonHugePages`
+//! of `/proc/self/smaps`), since that moves every figure.
 //!
 //! Every figure is the median of 5 timed blocks of about 0.4 s after a warm-up (the machine
 //! is shared; medians resist the neighbours). All 24 cases take about 90 s; `--cells`,
@@ -18,7 +23,7 @@
 
 use std::time::Instant;
 
-use lbm::{Boundary, Collision, Fluid, FluidConfig, Real, Units};
+use lbm::{huge_page_share, Boundary, Collision, Fluid, FluidConfig, HugePageBuffer, Real, Units};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -122,12 +127,23 @@ struct Case {
     bare_copy_mlups: f64,
     fraction_of_roofline: f64,
     fraction_of_copy: f64,
+    /// Share of the lattice's resident memory on 2 MiB pages (`None`: not measurable).
+    lattice_huge_page_share: Option<f64>,
+}
+
+/// One triad measurement.
+struct Triad {
+    threads: usize,
+    bytes_per_s: f64,
+    huge_page_share: Option<f64>,
 }
 
 #[derive(Serialize)]
 struct Report {
     stream_triad_gbs: f64,
     stream_triad_gbs_by_threads: Vec<(usize, f64)>,
+    /// Share of the triad arrays' resident memory on 2 MiB pages, per thread count.
+    stream_triad_huge_page_share_by_threads: Vec<(usize, Option<f64>)>,
     cases: Vec<Case>,
     /// 1-minute load average at the end (the machine is shared: compare ratios, not figures).
     load_average: Option<f64>,
@@ -142,13 +158,13 @@ pub fn run(json: bool, selection: &Selection) -> anyhow::Result<()> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()?;
-        triad.push((threads, pool.install(triad_bytes_per_second)));
+        triad.push(pool.install(triad_bytes_per_second));
     }
     let triad_of = |t: usize| {
         triad
             .iter()
-            .find(|(n, _)| *n == t)
-            .map_or(f64::NAN, |(_, b)| *b)
+            .find(|r| r.threads == t)
+            .map_or(f64::NAN, |r| r.bytes_per_s)
     };
     let mut cases = Vec::new();
     for cells in selection.cells() {
@@ -168,7 +184,14 @@ pub fn run(json: bool, selection: &Selection) -> anyhow::Result<()> {
     };
     let report = Report {
         stream_triad_gbs: triad_of(headline_threads) / 1e9,
-        stream_triad_gbs_by_threads: triad.iter().map(|(t, b)| (*t, b / 1e9)).collect(),
+        stream_triad_gbs_by_threads: triad
+            .iter()
+            .map(|r| (r.threads, r.bytes_per_s / 1e9))
+            .collect(),
+        stream_triad_huge_page_share_by_threads: triad
+            .iter()
+            .map(|r| (r.threads, r.huge_page_share))
+            .collect(),
         cases,
         load_average: super::load_average(),
     };
@@ -178,16 +201,30 @@ pub fn run(json: bool, selection: &Selection) -> anyhow::Result<()> {
         if let Some(load) = report.load_average {
             println!("load average {load:.2}");
         }
-        for (t, b) in &report.stream_triad_gbs_by_threads {
-            println!("STREAM triad, {t} thread(s): {b:.2} GB/s (median)");
+        for r in &triad {
+            println!(
+                "STREAM triad, {} thread(s): {:.2} GB/s (median), arrays on 2 MiB pages: {}",
+                r.threads,
+                r.bytes_per_s / 1e9,
+                percent(r.huge_page_share)
+            );
         }
         println!(
-            "{:>5} {:>4} {:>3} {:>8} {:>9} {:>9} {:>9} {:>7} {:>7}",
-            "cells", "prec", "thr", "operator", "MLUPS", "roofline", "bare copy", "%roof", "%copy"
+            "{:>5} {:>4} {:>3} {:>8} {:>9} {:>9} {:>9} {:>7} {:>7} {:>6}",
+            "cells",
+            "prec",
+            "thr",
+            "operator",
+            "MLUPS",
+            "roofline",
+            "bare copy",
+            "%roof",
+            "%copy",
+            "2MiB"
         );
         for c in &report.cases {
             println!(
-                "{:>5} {:>4} {:>3} {:>8} {:>9.1} {:>9.1} {:>9.1} {:>6.1}% {:>6.1}%",
+                "{:>5} {:>4} {:>3} {:>8} {:>9.1} {:>9.1} {:>9.1} {:>6.1}% {:>6.1}% {:>6}",
                 format!("{}³", c.cells),
                 c.precision,
                 c.threads,
@@ -196,21 +233,29 @@ pub fn run(json: bool, selection: &Selection) -> anyhow::Result<()> {
                 c.roofline_mlups,
                 c.bare_copy_mlups,
                 100.0 * c.fraction_of_roofline,
-                100.0 * c.fraction_of_copy
+                100.0 * c.fraction_of_copy,
+                percent(c.lattice_huge_page_share)
             );
         }
+        println!("2MiB: share of the lattice's resident memory on 2 MiB pages");
     }
     Ok(())
 }
 
-/// STREAM triad bandwidth in bytes/s with the current rayon pool (median of 10 repetitions).
-fn triad_bytes_per_second() -> f64 {
+/// `share` as a whole percentage, `n/a` when unknown.
+fn percent(share: Option<f64>) -> String {
+    share.map_or_else(|| "n/a".into(), |s| format!("{:.0}%", 100.0 * s))
+}
+
+/// STREAM triad bandwidth in bytes/s with the current rayon pool (median of 10 repetitions),
+/// on huge-page buffers like the lattice's.
+fn triad_bytes_per_second() -> Triad {
     const N: usize = 1 << 26; // 512 MiB per array, far beyond any cache
     let threads = rayon::current_num_threads();
     let chunk = N.div_ceil(threads);
-    let mut a = vec![0.0f64; N];
-    let mut b = vec![0.0f64; N];
-    let mut c = vec![0.0f64; N];
+    let mut a = HugePageBuffer::<f64>::zeroed(N);
+    let mut b = HugePageBuffer::<f64>::zeroed(N);
+    let mut c = HugePageBuffer::<f64>::zeroed(N);
     // first touch by the thread that will use the pages
     a.par_chunks_mut(chunk)
         .zip(b.par_chunks_mut(chunk))
@@ -235,7 +280,16 @@ fn triad_bytes_per_second() -> f64 {
         rates.push((3 * 8 * N) as f64 / t.elapsed().as_secs_f64());
     }
     std::hint::black_box(&a);
-    median(&mut rates)
+    let shares = [&a, &b, &c].map(|array| huge_page_share(array));
+    Triad {
+        threads,
+        bytes_per_s: median(&mut rates),
+        // the least of the three (each is whole mappings; neighbours may be merged in)
+        huge_page_share: shares
+            .into_iter()
+            .collect::<Option<Vec<f64>>>()
+            .map(|s| s.into_iter().fold(1.0, f64::min)),
+    }
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -309,6 +363,7 @@ fn measure<R: Real>(
                 .num_threads(*threads)
                 .build()?;
             let mlups = pool.install(|| time_steps(cells, || Ok(fluid.step()?)))?;
+            let lattice_huge_page_share = huge_page_share(fluid.populations());
             let roofline = triad(*threads) / (38.0 * core::mem::size_of::<R>() as f64) / 1e6;
             out.push(Case {
                 cells,
@@ -320,6 +375,7 @@ fn measure<R: Real>(
                 bare_copy_mlups: copy[t],
                 fraction_of_roofline: mlups / roofline,
                 fraction_of_copy: mlups / copy[t],
+                lattice_huge_page_share,
             });
         }
     }
