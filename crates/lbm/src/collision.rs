@@ -20,6 +20,8 @@
 //! `τ = (τ₀ + √(τ₀² + 18 √2 C_s² Q / ρ)) / 2` (Hou et al. 1996). The forcing's contribution to
 //! `Π^neq` is neglected (it is second order in the force).
 
+use pulp::Simd;
+
 use crate::lattice::{W_EDGE, W_FACE, W_REST};
 use crate::{LbmError, Real};
 
@@ -160,94 +162,140 @@ const PAIR_W: [f64; 9] = [
     W_FACE, W_FACE, W_FACE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE, W_EDGE,
 ];
 
-/// `B` lanes of one quantity: one per cell of a block. Every operation is lane-wise, so a
-/// block of cells is computed with packed SIMD instructions and no shuffles.
+/// One SIMD register of cells: every operation is lane-wise, so a run of cells is computed
+/// with packed instructions of the dispatched instruction set `S` and no shuffles.
 #[derive(Clone, Copy)]
-struct Lanes<R, const B: usize>([R; B]);
+pub(crate) struct Lanes<R: Real, S: Simd> {
+    simd: S,
+    v: R::Simd<S>,
+}
 
-impl<R: Real, const B: usize> Lanes<R, B> {
+impl<R: Real, S: Simd> Lanes<R, S> {
     #[inline(always)]
-    fn splat(x: R) -> Self {
-        Self([x; B])
+    pub(crate) fn splat(simd: S, x: R) -> Self {
+        Self {
+            simd,
+            v: R::simd_splat(simd, x),
+        }
+    }
+    /// The [`Real::simd_lanes`] values of `from`.
+    #[inline(always)]
+    pub(crate) fn load(simd: S, from: &[R]) -> Self {
+        Self {
+            simd,
+            v: R::simd_load(simd, from),
+        }
+    }
+    /// The first `from.len()` lanes from `from` (fewer than a register), the rest zero.
+    #[inline(always)]
+    pub(crate) fn load_partial(simd: S, from: &[R]) -> Self {
+        Self {
+            simd,
+            v: R::simd_load_partial(simd, from),
+        }
     }
     #[inline(always)]
-    fn map(self, f: impl Fn(R) -> R) -> Self {
-        Self(core::array::from_fn(|l| f(self.0[l])))
+    pub(crate) fn store(self, to: &mut [R]) {
+        R::simd_store(self.simd, to, self.v);
+    }
+    #[inline(always)]
+    pub(crate) fn store_partial(self, to: &mut [R]) {
+        R::simd_store_partial(self.simd, to, self.v);
+    }
+    /// `self · b + c`, one rounding where the CPU has FMA.
+    #[inline(always)]
+    pub(crate) fn mul_add(self, b: Self, c: Self) -> Self {
+        self.with(R::simd_mul_add(self.simd, self.v, b.v, c.v))
+    }
+    #[inline(always)]
+    pub(crate) fn max(self, o: Self) -> Self {
+        self.with(R::simd_max(self.simd, self.v, o.v))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.with(R::simd_sqrt(self.simd, self.v))
+    }
+    /// The largest lane.
+    #[inline(always)]
+    pub(crate) fn reduce_max(self) -> R {
+        R::simd_reduce_max(self.simd, self.v)
+    }
+    #[inline(always)]
+    fn with(self, v: R::Simd<S>) -> Self {
+        Self { simd: self.simd, v }
+    }
+    #[inline(always)]
+    fn constant(self, x: R) -> Self {
+        Self::splat(self.simd, x)
     }
 }
 
 macro_rules! lane_op {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl<R: Real, const B: usize> core::ops::$trait for Lanes<R, B> {
+    ($trait:ident, $method:ident, $simd:ident) => {
+        impl<R: Real, S: Simd> core::ops::$trait for Lanes<R, S> {
             type Output = Self;
             #[inline(always)]
             fn $method(self, o: Self) -> Self {
-                Self(core::array::from_fn(|l| self.0[l] $op o.0[l]))
+                self.with(R::$simd(self.simd, self.v, o.v))
             }
         }
-        impl<R: Real, const B: usize> core::ops::$trait<R> for Lanes<R, B> {
+        impl<R: Real, S: Simd> core::ops::$trait<R> for Lanes<R, S> {
             type Output = Self;
             #[inline(always)]
             fn $method(self, o: R) -> Self {
-                Self(core::array::from_fn(|l| self.0[l] $op o))
+                self.with(R::$simd(self.simd, self.v, R::simd_splat(self.simd, o)))
             }
         }
     };
 }
-lane_op!(Add, add, +);
-lane_op!(Sub, sub, -);
-lane_op!(Mul, mul, *);
-lane_op!(Div, div, /);
+lane_op!(Add, add, simd_add);
+lane_op!(Sub, sub, simd_sub);
+lane_op!(Mul, mul, simd_mul);
+lane_op!(Div, div, simd_div);
 
-/// Collides `W` cells in place (post-streaming → post-collision populations, deviation form).
+/// Collides one register of cells in place (post-streaming → post-collision populations,
+/// deviation form).
 ///
 /// `force` holds the force density per cell when `FORCED`. `TRT` selects the antisymmetric
 /// rate from Λ when the LES changes τ locally; `LES` switches the subgrid model on.
-/// Returns `true` when any cell has a NaN, a non-positive density or a velocity above the
-/// Mach limit. Written on whole lane arrays with no branch, so the block vectorises.
+/// Returns 1 in the lanes of cells with a NaN, a non-positive density or a velocity above the
+/// Mach limit, 0 elsewhere: no branch, every step a packed instruction.
 #[inline(always)]
-pub(crate) fn collide<
-    R: Real,
-    const W: usize,
-    const TRT: bool,
-    const LES: bool,
-    const FORCED: bool,
->(
-    g: &mut [[R; W]; 19],
-    force: &[[R; W]; 3],
+pub(crate) fn collide<R: Real, S: Simd, const TRT: bool, const LES: bool, const FORCED: bool>(
+    f: &mut [Lanes<R, S>; 19],
+    force: &[Lanes<R, S>; 3],
     k: &KernelParams<R>,
-) -> bool {
-    type L<R, const W: usize> = Lanes<R, W>;
+) -> Lanes<R, S> {
     let half = R::of(0.5);
-    let one = R::ONE;
+    let one = f[0].constant(R::ONE);
     let three = R::of(3.0);
     let w0 = R::of(W_REST);
-    let f: [L<R, W>; 19] = core::array::from_fn(|q| Lanes(g[q]));
-    let mut rho_dev = f[0];
-    for fq in &f[1..] {
-        rho_dev = rho_dev + *fq;
-    }
+    // pair sums and differences: density, momentum and the (anti)symmetric parts
+    let sum: [Lanes<R, S>; 9] = core::array::from_fn(|p| f[2 * p + 1] + f[2 * p + 2]);
+    let d: [Lanes<R, S>; 9] = core::array::from_fn(|p| f[2 * p + 1] - f[2 * p + 2]);
+    let rho_dev = f[0]
+        + (((sum[0] + sum[1]) + (sum[2] + sum[3])) + ((sum[4] + sum[5]) + (sum[6] + sum[7])))
+        + sum[8];
     let rho = rho_dev + one;
-    let d: [L<R, W>; 9] = core::array::from_fn(|p| f[2 * p + 1] - f[2 * p + 2]);
-    let jx = d[0] + d[3] + d[4] + d[5] + d[6];
-    let jy = d[1] + d[3] - d[4] + d[7] + d[8];
-    let jz = d[2] + d[5] - d[6] + d[7] - d[8];
-    let inv_rho = L::splat(one) / rho;
-    let (fx, fy, fz) = (Lanes(force[0]), Lanes(force[1]), Lanes(force[2]));
+    let jx = (d[0] + d[3]) + (d[4] + d[5]) + d[6];
+    let jy = (d[1] + d[3]) - (d[4] - d[7]) + d[8];
+    let jz = (d[2] + d[5]) - (d[6] - d[7]) - d[8];
+    let inv_rho = one / rho;
+    let [fx, fy, fz] = *force;
     let (ux, uy, uz) = if FORCED {
         (
-            (jx + fx * half) * inv_rho,
-            (jy + fy * half) * inv_rho,
-            (jz + fz * half) * inv_rho,
+            fx.mul_add(f[0].constant(half), jx) * inv_rho,
+            fy.mul_add(f[0].constant(half), jy) * inv_rho,
+            fz.mul_add(f[0].constant(half), jz) * inv_rho,
         )
     } else {
         (jx * inv_rho, jy * inv_rho, jz * inv_rho)
     };
-    let u2 = ux * ux + uy * uy + uz * uz;
-    let mut bad = false;
-    for l in 0..W {
-        bad |= !(rho.0[l] > R::ZERO) | !(u2.0[l] <= k.u2_limit);
-    }
+    let u2 = ux.mul_add(ux, uy.mul_add(uy, uz * uz));
+    let outside = Lanes {
+        simd: one.simd,
+        v: R::simd_outside(one.simd, rho.v, u2.v, R::simd_splat(one.simd, k.u2_limit)),
+    };
 
     let cu = [
         ux,
@@ -261,43 +309,50 @@ pub(crate) fn collide<
         uy - uz,
     ];
     // geq_{2p+1} = sym_p + asym_p, geq_{2p+2} = sym_p - asym_p
-    let base = rho_dev - rho * u2 * R::of(1.5);
+    let base = (rho * u2).mul_add(f[0].constant(R::of(-1.5)), rho_dev);
     let rho45 = rho * R::of(4.5);
     let rho3 = rho * three;
-    let sym: [L<R, W>; 9] =
-        core::array::from_fn(|p| (base + rho45 * cu[p] * cu[p]) * R::of(PAIR_W[p]));
-    let asym: [L<R, W>; 9] = core::array::from_fn(|p| rho3 * cu[p] * R::of(PAIR_W[p]));
+    let sym: [Lanes<R, S>; 9] = core::array::from_fn(|p| {
+        let w = R::of(PAIR_W[p]);
+        (rho45 * w * cu[p]).mul_add(cu[p], base * w)
+    });
+    let asym: [Lanes<R, S>; 9] = core::array::from_fn(|p| rho3 * R::of(PAIR_W[p]) * cu[p]);
     let geq0 = base * w0;
 
     let (omega_plus, omega_minus) = if LES {
-        let s: [L<R, W>; 9] =
-            core::array::from_fn(|p| f[2 * p + 1] + f[2 * p + 2] - (sym[p] + sym[p]));
+        let s: [Lanes<R, S>; 9] = core::array::from_fn(|p| sum[p] - (sym[p] + sym[p]));
         let pxx = s[0] + s[3] + s[4] + s[5] + s[6];
         let pyy = s[1] + s[3] + s[4] + s[7] + s[8];
         let pzz = s[2] + s[5] + s[6] + s[7] + s[8];
         let pxy = s[3] - s[4];
         let pxz = s[5] - s[6];
         let pyz = s[7] - s[8];
-        let pp =
-            pxx * pxx + pyy * pyy + pzz * pzz + (pxy * pxy + pxz * pxz + pyz * pyz) * R::of(2.0);
-        let q = pp.map(R::sqrt) * inv_rho * k.les_coefficient + k.tau0 * k.tau0;
-        let tau = (q.map(R::sqrt) + k.tau0) * half;
-        let op = L::splat(one) / tau;
+        let off = pxy.mul_add(pxy, pxz.mul_add(pxz, pyz * pyz));
+        let pp = pxx.mul_add(pxx, pyy.mul_add(pyy, pzz.mul_add(pzz, off + off)));
+        let q = (pp.sqrt() * inv_rho).mul_add(
+            one.constant(k.les_coefficient),
+            one.constant(k.tau0 * k.tau0),
+        );
+        let tau = (q.sqrt() + k.tau0) * half;
+        let op = one / tau;
         let om = if TRT {
-            L::splat(one) / (L::splat(k.magic) / (tau - half) + half)
+            one / (one.constant(k.magic) / (tau - half) + half)
         } else {
             op
         };
         (op, om)
     } else {
-        (L::splat(k.omega_plus), L::splat(k.omega_minus))
+        (one.constant(k.omega_plus), one.constant(k.omega_minus))
     };
 
-    let mut out0 = f[0] - omega_plus * (f[0] - geq0);
+    // out = f - ω⁺ (f⁺ - f⁺eq) - ω⁻ (f⁻ - f⁻eq) (+ the source terms)
+    let mut out0 = (geq0 - f[0]).mul_add(omega_plus, f[0]);
+    // -ω/2: the relaxation of the pair sums and differences
+    let (neg_half_plus, neg_half_minus) = (omega_plus * -half, omega_minus * -half);
     if FORCED {
-        let src_plus = L::splat(one) - omega_plus * half;
-        let src_minus = L::splat(one) - omega_minus * half;
-        let uf = ux * fx + uy * fy + uz * fz;
+        let src_plus = one + neg_half_plus;
+        let src_minus = one + neg_half_minus;
+        let uf = ux.mul_add(fx, uy.mul_add(fy, uz * fz));
         out0 = out0 - src_plus * uf * (three * w0);
         let cf = [
             fx,
@@ -311,29 +366,27 @@ pub(crate) fn collide<
             fy - fz,
         ];
         for p in 0..9 {
+            let w = R::of(PAIR_W[p]);
+            let s_sym = (cu[p] * cf[p] * R::of(9.0) - uf * three) * w;
+            let s_asym = cf[p] * (three * w);
+            // minus the relaxation of the symmetric and antisymmetric parts, plus the source
+            let dp = sum[p].mul_add(neg_half_plus, omega_plus * sym[p]) + src_plus * s_sym;
+            let dm = d[p].mul_add(neg_half_minus, omega_minus * asym[p]) + src_minus * s_asym;
             let (a, b) = (f[2 * p + 1], f[2 * p + 2]);
-            let gp = (a + b) * half;
-            let gm = (a - b) * half;
-            let s_sym = (cu[p] * cf[p] * R::of(9.0) - uf * three) * R::of(PAIR_W[p]);
-            let s_asym = cf[p] * (three * R::of(PAIR_W[p]));
-            let dp = omega_plus * (gp - sym[p]) - src_plus * s_sym;
-            let dm = omega_minus * (gm - asym[p]) - src_minus * s_asym;
-            g[2 * p + 1] = (a - dp - dm).0;
-            g[2 * p + 2] = (b - dp + dm).0;
+            f[2 * p + 1] = a + dp + dm;
+            f[2 * p + 2] = b + dp - dm;
         }
     } else {
         for p in 0..9 {
+            let dp = sum[p].mul_add(neg_half_plus, omega_plus * sym[p]);
+            let dm = d[p].mul_add(neg_half_minus, omega_minus * asym[p]);
             let (a, b) = (f[2 * p + 1], f[2 * p + 2]);
-            let gp = (a + b) * half;
-            let gm = (a - b) * half;
-            let dp = omega_plus * (gp - sym[p]);
-            let dm = omega_minus * (gm - asym[p]);
-            g[2 * p + 1] = (a - dp - dm).0;
-            g[2 * p + 2] = (b - dp + dm).0;
+            f[2 * p + 1] = a + dp + dm;
+            f[2 * p + 2] = b + dp - dm;
         }
     }
-    g[0] = out0.0;
-    bad
+    f[0] = out0;
+    outside
 }
 
 #[cfg(test)]
@@ -352,6 +405,20 @@ mod tests {
         (rho, j)
     }
 
+    /// [`collide`] on one cell (pulp's scalar instruction set): whether it is flagged.
+    fn collide_one<const TRT: bool, const LES: bool, const FORCED: bool>(
+        g: &mut [[f64; 1]; 19],
+        force: &[[f64; 1]; 3],
+        k: &KernelParams<f64>,
+    ) -> bool {
+        let simd = pulp::Scalar::new();
+        let mut cell = g.map(|v| Lanes::splat(simd, v[0]));
+        let force = force.map(|v| Lanes::splat(simd, v[0]));
+        let outside = collide::<f64, _, TRT, LES, FORCED>(&mut cell, &force, k);
+        *g = cell.map(|v| [v.reduce_max()]);
+        outside.reduce_max() > 0.0
+    }
+
     fn sample() -> [[f64; 1]; 19] {
         core::array::from_fn(|q| [WQ[q] * (0.02 * ((q * 7 % 5) as f64 - 2.0)) + 0.001 * q as f64])
     }
@@ -361,7 +428,7 @@ mod tests {
         let force = [[1e-3], [-2e-3], [5e-4]];
         let mut g = sample();
         let (rho0, j0) = moments(&g);
-        let bad = collide::<f64, 1, TRT, LES, true>(&mut g, &force, &k);
+        let bad = collide_one::<TRT, LES, true>(&mut g, &force, &k);
         assert!(!bad);
         let (rho1, j1) = moments(&g);
         assert!((rho1 - rho0).abs() < 1e-14, "mass not conserved");
@@ -394,7 +461,7 @@ mod tests {
         });
         let before = g;
         let k = KernelParams::<f64>::new(&Collision::BGK, 0.8, 1.0);
-        collide::<f64, 1, false, false, false>(&mut g, &[[0.0]; 3], &k);
+        collide_one::<false, false, false>(&mut g, &[[0.0]; 3], &k);
         for q in 0..19 {
             assert!((g[q][0] - before[q][0]).abs() < 1e-15);
         }
@@ -405,14 +472,10 @@ mod tests {
         let k = KernelParams::<f64>::new(&Collision::BGK, 0.8, 0.3);
         let mut g = sample();
         g[3][0] = f64::NAN;
-        assert!(collide::<f64, 1, false, false, false>(
-            &mut g,
-            &[[0.0]; 3],
-            &k
-        ));
+        assert!(collide_one::<false, false, false>(&mut g, &[[0.0]; 3], &k));
         let mut fast = sample();
         fast[1][0] += 0.3; // u_x ≈ 0.3 > 0.3 c_s
-        assert!(collide::<f64, 1, false, false, false>(
+        assert!(collide_one::<false, false, false>(
             &mut fast,
             &[[0.0]; 3],
             &k

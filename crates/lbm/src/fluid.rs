@@ -42,14 +42,12 @@
 //! odd step into the cell's own slot. Links through one periodic face alone are whole
 //! slot-plane, row or row-end copies instead.
 
+use pulp::Simd;
 use rayon::prelude::*;
 
-use crate::collision::{collide, Collision, KernelParams};
+use crate::collision::{collide, Collision, KernelParams, Lanes};
 use crate::lattice::{opposite, C, Q, W};
 use crate::{Divergence, LbmError, Real, Units};
-
-/// Cells per block of the fast path.
-pub const BLOCK: usize = 32;
 
 /// Below this many values a link or periodic-copy pass runs on the calling thread.
 const PARALLEL_MIN: usize = 1 << 14;
@@ -794,9 +792,11 @@ impl<R: Real> Fluid<R> {
             |plane: usize, q: usize| slot_planes[plane * Q + q].take().unwrap_or_default();
         let tasks: Vec<(usize, [&mut [R]; Q])> = (0..nz)
             .map(|z| {
+                // by the incoming population q they hold: direction j = q (even) or q̄ (odd)
                 let slots = core::array::from_fn(|q| {
-                    let dz = if odd { i64::from(C[q][2]) } else { 0 };
-                    owned((z as i64 + 1 + dz) as usize, q)
+                    let j = if odd { opposite(q) } else { q };
+                    let dz = if odd { i64::from(C[j][2]) } else { 0 };
+                    owned((z as i64 + 1 + dz) as usize, j)
                 });
                 (z, slots)
             })
@@ -1123,7 +1123,9 @@ struct PlaneStep<'a, 'b, R: Real, const TRT: bool, const LES: bool, const COPY: 
     ctx: &'a StepCtx<'b, R>,
     z: usize,
     odd: bool,
-    /// The 19 slot-planes the task owns, by direction.
+    /// The 19 slot-planes the task owns, by the incoming population `q` they hold (direction
+    /// `q` in an even step, `q̄` of the plane `z - c_qz` in an odd one); the outgoing `q̄` is
+    /// written where the incoming `q` was read.
     slots: [&'a mut [R]; Q],
 }
 
@@ -1132,7 +1134,7 @@ impl<R: Real, const TRT: bool, const LES: bool, const COPY: bool> pulp::WithSimd
 {
     type Output = bool;
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) -> bool {
+    fn with_simd<S: Simd>(self, simd: S) -> bool {
         let Self {
             ctx,
             z,
@@ -1141,27 +1143,34 @@ impl<R: Real, const TRT: bool, const LES: bool, const COPY: bool> pulp::WithSimd
         } = self;
         let [_, ny, _] = ctx.grid.size;
         let px = ctx.grid.px;
+        // where in its slot-plane the incoming q of a cell is, relative to the cell's own
+        // padded index: at x - c_q in an odd step
+        let offset: [isize; Q] = core::array::from_fn(|q| {
+            let c = if odd { C[q] } else { [0; 3] };
+            -(c[1] as isize * px as isize + c[0] as isize)
+        });
         let mut bad = false;
         for y in 0..ny {
             let row = z * ny + y;
             let forced = ctx.has_body || ctx.force_rows[row];
             for &(x0, n) in &ctx.spans[ctx.span_start[row]..ctx.span_start[row + 1]] {
-                // the 19 row slices: location of direction j for the cells x0 .. x0 + n
-                let mut rest = slots.each_mut().map(Some);
-                let io: [&mut [R]; Q] = core::array::from_fn(|j| {
-                    let (dx, dy) = if odd { (C[j][0], C[j][1]) } else { (0, 0) };
-                    let start = (y as i64 + 1 + i64::from(dy)) as usize * px
-                        + (x0 as i64 + 1 + i64::from(dx)) as usize;
-                    // each direction's slot-plane is taken once
-                    let plane = rest[j].take().map_or(&mut [][..], |p| &mut p[..]);
-                    &mut plane[start..start + n]
-                });
+                let here = ((y + 1) * px + x0 + 1) as isize;
+                let start = offset.map(|o| (here + o) as usize);
+                let span = Span {
+                    simd,
+                    ctx,
+                    start,
+                    n,
+                    y,
+                    z,
+                    x0,
+                };
                 bad |= if COPY {
-                    span::<R, TRT, LES, false, true>(ctx, odd, io, y, z, x0)
+                    span.run::<TRT, LES, false, true>(&mut slots)
                 } else if forced {
-                    span::<R, TRT, LES, true, false>(ctx, odd, io, y, z, x0)
+                    span.run::<TRT, LES, true, false>(&mut slots)
                 } else {
-                    span::<R, TRT, LES, false, false>(ctx, odd, io, y, z, x0)
+                    span.run::<TRT, LES, false, false>(&mut slots)
                 };
             }
         }
@@ -1169,101 +1178,123 @@ impl<R: Real, const TRT: bool, const LES: bool, const COPY: bool> pulp::WithSimd
     }
 }
 
-/// Cells `x0 ..` of row `(y, z)`, `io[j]` the locations of direction `j` (read as the incoming
-/// population `j` (even) or `j̄` (odd), written with the outgoing one).
-#[inline(always)]
-fn span<R: Real, const TRT: bool, const LES: bool, const FORCED: bool, const COPY: bool>(
-    ctx: &StepCtx<'_, R>,
-    odd: bool,
-    io: [&mut [R]; Q],
+/// One run of fluid cells `x0 .. x0 + n` of row `(y, z)`; the incoming population `q` of cell
+/// `x0 + i` is `slots[q][start[q] + i]`.
+struct Span<'a, 'b, R: Real, S: Simd> {
+    simd: S,
+    ctx: &'a StepCtx<'b, R>,
+    start: [usize; Q],
+    n: usize,
     y: usize,
     z: usize,
     x0: usize,
-) -> bool {
-    let [nx, ny, _] = ctx.grid.size;
-    let n = io[0].len();
-    let force: [&[R]; 3] = core::array::from_fn(|c| {
-        let start = ((z * 3 + c) * ny + y) * nx + x0;
-        &ctx.force[start..start + n]
-    });
-    let sponge_row = ctx.sponge.row(y, z);
-    let sponge_x: &[R] = if ctx.sponge.active() {
-        &ctx.sponge.sigma[0][x0..x0 + n]
-    } else {
-        &[]
-    };
-    // the location whose value is the incoming population q
-    let read: [usize; Q] = core::array::from_fn(|q| if odd { opposite(q) } else { q });
-    let mut bad = false;
-    let mut i = 0;
-    while i < n {
-        let len = BLOCK.min(n - i);
-        let mut g = [[R::ZERO; BLOCK]; Q];
-        for q in 0..Q {
-            copy_pieces(&mut g[q], &io[read[q]][i..], len);
-        }
-        if !COPY {
-            // local, zero-padded inputs: the cell loop below runs over the whole block with
-            // no bounds checks, so LLVM vectorises it (unused lanes collide a fluid at rest)
-            let mut f = [[R::ZERO; BLOCK]; 3];
-            if FORCED {
-                for c in 0..3 {
-                    copy_pieces(&mut f[c], &force[c][i..], len);
-                    for v in &mut f[c] {
-                        *v += ctx.body[c];
-                    }
-                }
-            }
-            let mut sigma = [R::ZERO; BLOCK];
-            let absorbing = !sponge_x.is_empty();
-            if absorbing {
-                for (s, sx) in sigma.iter_mut().zip(&sponge_x[i..i + len]) {
-                    *s = if *sx > sponge_row { *sx } else { sponge_row };
-                }
-            }
-            let mut flags = [false; BLOCK];
-            for l in 0..BLOCK {
-                let mut cell = [[R::ZERO]; Q];
-                for q in 0..Q {
-                    cell[q][0] = g[q][l];
-                }
-                let fl = [[f[0][l]], [f[1][l]], [f[2][l]]];
-                flags[l] = collide::<R, 1, TRT, LES, FORCED>(&mut cell, &fl, &ctx.params);
-                if absorbing {
-                    for q in 0..Q {
-                        cell[q][0] = cell[q][0] - sigma[l] * (cell[q][0] - ctx.sponge.target[q]);
-                    }
-                }
-                for q in 0..Q {
-                    g[q][l] = cell[q][0];
-                }
-            }
-            bad |= flags[..len].iter().any(|b| *b);
-        }
-        // outgoing q goes where incoming q̄ came from
-        for q in 0..Q {
-            copy_pieces(&mut io[read[opposite(q)]][i..], &g[q], len);
-        }
-        i += len;
-    }
-    bad
 }
 
-/// Copies `len` values in constant-length pieces (a whole block, 8, 1): inlined moves instead
-/// of `memmove` calls.
-#[inline(always)]
-fn copy_pieces<R: Real>(to: &mut [R], from: &[R], len: usize) {
-    if len == BLOCK {
-        to[..BLOCK].copy_from_slice(&from[..BLOCK]);
-        return;
+impl<R: Real, S: Simd> Span<'_, '_, R, S> {
+    /// Collides and streams the span: whole registers of cells loaded straight from the 19
+    /// slot-planes, the tail with masked loads and stores (the unused lanes collide a fluid at
+    /// rest). Returns whether a cell diverged.
+    #[inline(always)]
+    fn run<const TRT: bool, const LES: bool, const FORCED: bool, const COPY: bool>(
+        &self,
+        slots: &mut [&mut [R]; Q],
+    ) -> bool {
+        let ctx = self.ctx;
+        let [nx, ny, _] = ctx.grid.size;
+        let (n, x0) = (self.n, self.x0);
+        let force: [&[R]; 3] = core::array::from_fn(|c| {
+            let start = ((self.z * 3 + c) * ny + self.y) * nx + x0;
+            &ctx.force[start..start + n]
+        });
+        let sponge_x: &[R] = if ctx.sponge.active() {
+            &ctx.sponge.sigma[0][x0..x0 + n]
+        } else {
+            &[]
+        };
+        let sponge_row = Lanes::splat(self.simd, ctx.sponge.row(self.y, self.z));
+        let lanes = R::simd_lanes::<S>();
+        let mut outside = Lanes::splat(self.simd, R::ZERO);
+        let mut i = 0;
+        while i + lanes <= n {
+            let flags = self.cells::<TRT, LES, FORCED, COPY, true>(
+                slots, i, lanes, &force, sponge_x, sponge_row,
+            );
+            outside = outside.max(flags);
+            i += lanes;
+        }
+        if i < n {
+            let flags = self.cells::<TRT, LES, FORCED, COPY, false>(
+                slots,
+                i,
+                n - i,
+                &force,
+                sponge_x,
+                sponge_row,
+            );
+            outside = outside.max(flags);
+        }
+        outside.reduce_max() > R::ZERO
     }
-    let mut k = 0;
-    while k + 8 <= len {
-        to[k..k + 8].copy_from_slice(&from[k..k + 8]);
-        k += 8;
-    }
-    while k < len {
-        to[k] = from[k];
-        k += 1;
+
+    /// The register of cells `i .. i + len` (`len` is the lane count when `FULL`, fewer in the
+    /// span's tail): load, collide, store each outgoing `q̄` where the incoming `q` was read.
+    /// Returns the divergence flags.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn cells<
+        const TRT: bool,
+        const LES: bool,
+        const FORCED: bool,
+        const COPY: bool,
+        const FULL: bool,
+    >(
+        &self,
+        slots: &mut [&mut [R]; Q],
+        i: usize,
+        len: usize,
+        force: &[&[R]; 3],
+        sponge_x: &[R],
+        sponge_row: Lanes<R, S>,
+    ) -> Lanes<R, S> {
+        let simd = self.simd;
+        let load = |from: &[R]| {
+            if FULL {
+                Lanes::load(simd, &from[..len])
+            } else {
+                Lanes::load_partial(simd, &from[..len])
+            }
+        };
+        let mut cell: [Lanes<R, S>; Q] =
+            core::array::from_fn(|q| load(&slots[q][self.start[q] + i..]));
+        let mut outside = Lanes::splat(simd, R::ZERO);
+        if !COPY {
+            let force = core::array::from_fn(|c| {
+                if FORCED {
+                    load(&force[c][i..]) + self.ctx.body[c]
+                } else {
+                    Lanes::splat(simd, R::ZERO)
+                }
+            });
+            outside = collide::<R, S, TRT, LES, FORCED>(&mut cell, &force, &self.ctx.params);
+            if !sponge_x.is_empty() {
+                // g ← g - σ (g - g^eq_ref)
+                let sigma = load(&sponge_x[i..]).max(sponge_row);
+                let neg_sigma = Lanes::splat(simd, R::ZERO) - sigma;
+                for q in 0..Q {
+                    let target = self.ctx.sponge.target[q];
+                    cell[q] = (cell[q] - target).mul_add(neg_sigma, cell[q]);
+                }
+            }
+        }
+        for q in 0..Q {
+            let at = self.start[opposite(q)] + i;
+            let to = &mut slots[opposite(q)][at..at + len];
+            if FULL {
+                cell[q].store(to);
+            } else {
+                cell[q].store_partial(to);
+            }
+        }
+        outside
     }
 }
