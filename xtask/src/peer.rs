@@ -16,8 +16,12 @@
 //!    `results/cfd/peer_lbmpy.md` from every record there (latest in full, older ones as history;
 //!    `--render` does only this).
 //!
-//! The peer's figure for a precision and thread count is its best variant in its better pass,
-//! so the ratio errs in the peer's favour. Every figure is a median of timed blocks.
+//! The issue's reference is the script's default kernel, as its usage line runs it (no
+//! `--vectorize`/`--nt`: pystencils' plain C with OpenMP, the 40-46 % of the roofline the
+//! issue quotes); the target ratio is ours ÷ that kernel, in its better pass. The script's
+//! explicit-SIMD variants are faster: every variant is recorded, and ours ÷ the best variant
+//! in its better pass is shown beside the target ratio. Every figure is a median of timed
+//! blocks.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -28,6 +32,7 @@ use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
 use crate::run::{cargo, checked, output};
+use crate::test_all::python_venv;
 use crate::workspace_root;
 
 /// What `.venv-peer` gets from PyPI: the versions the peer's docstring names, plus the exact
@@ -39,6 +44,8 @@ const PEER_PACKAGES: [&str; 5] = [
     "numpy==2.4.6",
     "sympy==1.14.0",
 ];
+/// What the peer script imports (a venv that can import these is ready).
+const PEER_MODULES: &str = "lbmpy, pystencils, cpuinfo, numpy";
 /// The box edge of the comparison (the issue's acceptance size).
 const CELLS: usize = 128;
 /// Time steps per timed block and timed blocks per peer run: blocks of 1-3 s at 128³.
@@ -49,12 +56,14 @@ const CHECK_CELLS: usize = 64;
 const CHECK_OMEGAS: [f64; 2] = [1.0, 1.8];
 /// The peer's code variants: its name for them and the flags that select them.
 const VARIANTS: [(&str, &[&str]); 3] = [
-    ("plain", &[]),
+    (PLAIN, &[]),
     ("vectorize", &["--vectorize"]),
     ("vectorize+nt", &["--vectorize", "--nt"]),
 ];
+/// The script's default variant (no flags): the issue's reference kernel.
+const PLAIN: &str = "plain";
 const PRECISIONS: [&str; 2] = ["f32", "f64"];
-/// The issue's target for ours ÷ peer.
+/// The issue's target for ours ÷ the peer's default kernel.
 const TARGET_RATIO: f64 = 1.4;
 
 /// One timed peer run (the script's `kernel` line).
@@ -92,16 +101,23 @@ struct OurCase {
 }
 
 /// The comparison for one precision and thread count.
-#[derive(Serialize, Deserialize)]
+#[derive(Serialize)]
 struct Comparison {
     precision: String,
     threads: usize,
-    peer_mlups: f64,
-    peer_variant: String,
-    peer_pass: String,
+    /// The script's default kernel ([`PLAIN`]), its better pass: the issue's reference.
+    plain_mlups: f64,
+    plain_pass: String,
+    /// The peer's fastest variant in its better pass.
+    best_mlups: f64,
+    best_variant: String,
+    best_pass: String,
     ours_mlups: f64,
     roofline_mlups: f64,
-    ratio: f64,
+    /// Ours ÷ the default kernel: the issue's target ratio ([`TARGET_RATIO`]).
+    ratio_to_plain: f64,
+    /// Ours ÷ the fastest variant.
+    ratio_to_best: f64,
 }
 
 /// The 1-minute load average at a point of the run.
@@ -129,6 +145,9 @@ struct Record {
     peer_reps: usize,
     stream_triad_gbs_by_threads: Vec<(usize, f64)>,
     load: Vec<LoadMark>,
+    /// Derived from `peer` and `ours` (recomputed when records are read, so that every
+    /// record, old ones too, is compared the same way).
+    #[serde(skip_deserializing)]
     comparison: Vec<Comparison>,
     peer: Vec<PeerRun>,
     ours: Vec<OurCase>,
@@ -154,7 +173,7 @@ pub fn run(args: &[String]) -> Result<()> {
     if !script.is_file() {
         bail!("the peer script {} is missing", script.display());
     }
-    let python = peer_venv(&root)?;
+    let python = python_venv(&root, ".venv-peer", PEER_MODULES, &PEER_PACKAGES)?;
     checked(cargo().args(["build", "--release", "-p", "aquafmu"]))?;
     let binary = crate::target_dir().join("release").join("aquafmu");
     let peer = Peer { python, script };
@@ -236,32 +255,22 @@ pub fn run(args: &[String]) -> Result<()> {
     std::fs::write(&table, render(&records))?;
     for c in &record.comparison {
         println!(
-            "{CELLS}³ {} {} thread(s): lbmpy {:.1} MLUPS ({}, pass {}), ours {:.1} MLUPS, ratio {:.2} (target {TARGET_RATIO})",
-            c.precision, c.threads, c.peer_mlups, c.peer_variant, c.peer_pass, c.ours_mlups, c.ratio
+            "{CELLS}³ {} {} thread(s): ours {:.1} MLUPS; lbmpy default kernel {:.1} (pass {}): \
+             ratio {:.2} (target {TARGET_RATIO}); lbmpy best {:.1} ({}, pass {}): ratio {:.2}",
+            c.precision,
+            c.threads,
+            c.ours_mlups,
+            c.plain_mlups,
+            c.plain_pass,
+            c.ratio_to_plain,
+            c.best_mlups,
+            c.best_variant,
+            c.best_pass,
+            c.ratio_to_best
         );
     }
     println!("wrote {} and {}", file.display(), table.display());
     Ok(())
-}
-
-/// `.venv-peer/bin/python`, creating the venv with [`PEER_PACKAGES`] when it cannot import them.
-fn peer_venv(root: &Path) -> Result<PathBuf> {
-    let venv = root.join(".venv-peer");
-    let python = venv.join("bin").join("python");
-    let ready = python.is_file()
-        && Command::new(&python)
-            .args(["-c", "import lbmpy, pystencils, cpuinfo, numpy"])
-            .status()
-            .is_ok_and(|s| s.success());
-    if !ready {
-        checked(Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
-        checked(
-            Command::new(&python)
-                .args(["-m", "pip", "install", "--quiet"])
-                .args(PEER_PACKAGES),
-        )?;
-    }
-    Ok(python)
 }
 
 /// The peer script and the interpreter that runs it.
@@ -424,29 +433,38 @@ fn our_cases(bench: &serde_json::Value, cells: usize) -> Result<Vec<OurCase>> {
     Ok(ours)
 }
 
-/// Ours against the peer's best variant in its better pass, per precision and thread count.
+/// Ours against the peer's default kernel and its fastest variant (each in its better
+/// pass), per precision and thread count.
 fn compare(peer: &[PeerRun], ours: &[OurCase]) -> Result<Vec<Comparison>> {
     let mut out = Vec::new();
     for case in ours {
-        let best = peer
-            .iter()
-            .filter(|p| p.precision == case.precision && p.threads == case.threads)
-            .max_by(|a, b| a.median_mlups.total_cmp(&b.median_mlups))
-            .with_context(|| {
-                format!(
-                    "no peer run for {} {} threads",
-                    case.precision, case.threads
-                )
-            })?;
+        let fastest = |variant: Option<&str>| {
+            peer.iter()
+                .filter(|p| p.precision == case.precision && p.threads == case.threads)
+                .filter(|p| variant.is_none_or(|v| p.variant == v))
+                .max_by(|a, b| a.median_mlups.total_cmp(&b.median_mlups))
+                .with_context(|| {
+                    format!(
+                        "no peer run ({}) for {} {} threads",
+                        variant.unwrap_or("any variant"),
+                        case.precision,
+                        case.threads
+                    )
+                })
+        };
+        let (plain, best) = (fastest(Some(PLAIN))?, fastest(None)?);
         out.push(Comparison {
             precision: case.precision.clone(),
             threads: case.threads,
-            peer_mlups: best.median_mlups,
-            peer_variant: best.variant.clone(),
-            peer_pass: best.pass.clone(),
+            plain_mlups: plain.median_mlups,
+            plain_pass: plain.pass.clone(),
+            best_mlups: best.median_mlups,
+            best_variant: best.variant.clone(),
+            best_pass: best.pass.clone(),
             ours_mlups: case.mlups,
             roofline_mlups: case.roofline_mlups,
-            ratio: case.mlups / best.median_mlups,
+            ratio_to_plain: case.mlups / plain.median_mlups,
+            ratio_to_best: case.mlups / best.median_mlups,
         });
     }
     out.sort_by(|a, b| {
@@ -493,8 +511,10 @@ fn read_records(dir: &Path) -> Result<Vec<Record>> {
     files
         .iter()
         .map(|f| {
-            serde_json::from_str(&std::fs::read_to_string(f)?)
-                .with_context(|| format!("reading {}", f.display()))
+            let mut record: Record = serde_json::from_str(&std::fs::read_to_string(f)?)
+                .with_context(|| format!("reading {}", f.display()))?;
+            record.comparison = compare(&record.peer, &record.ours)?;
+            Ok(record)
         })
         .collect()
 }
@@ -512,9 +532,14 @@ fn render(records: &[Record]) -> String {
          Peer: lbmpy 2.0 / pystencils 2.0 D3Q19 SRT, fused pull stream-collide, SoA (`fzyx`),\n\
          ω = 1.8, g++ -Ofast -march=native -fopenmp (`../shared/peers/lbmpy_bench.py`, in `.venv-peer`).\n\
          Ours: `aquafmu bench lbm --json`, BGK, τ = 1/1.8, periodic box. Same machine, one run,\n\
-         order: peer checks, peer pass A (2 then 1 threads), ours, peer pass B (2 threads).\n\
-         The peer's figure is its best variant in its better pass (in the peer's favour).\n\
-         Each peer figure is the median of {} blocks of {} steps; ours the median of 5 blocks of ~0.4 s.\n\
+         order: peer checks, peer pass A (2 then 1 threads), ours, peer pass B (2 threads).\n\n\
+         The issue's reference is the script's **default kernel** as its usage line runs it\n\
+         (variant `plain`: no `--vectorize`/`--nt`, pystencils' plain C with OpenMP; the issue's\n\
+         \"40-46 % of the roofline\"): the target ratio ≥ {TARGET_RATIO} is ours ÷ that kernel.\n\
+         The script's explicit-SIMD variants (`--vectorize`, `--vectorize --nt`) are faster;\n\
+         every variant is listed below, and ours ÷ the fastest one is shown too. A peer figure\n\
+         is a variant's better pass (in the peer's favour), the median of {} blocks of {} steps;\n\
+         ours the median of 5 blocks of ~0.4 s.\n\
          Roofline = STREAM triad ÷ (38 × bytes per real), triad measured by our bench in the same run.\n\n",
         latest.peer_reps, latest.peer_steps
     );
@@ -574,99 +599,149 @@ fn render(records: &[Record]) -> String {
              write-allocate) a kernel can exceed the triad-counted roofline.\n"
         );
     }
-    let _ = writeln!(
-        md,
-        "| {n}³ | threads | lbmpy MLUPS (variant, pass) | lbmpy % roofline | ours MLUPS | ours % roofline | ours ÷ lbmpy (target ≥ {TARGET_RATIO}) |\n\
-         | --- | --- | --- | --- | --- | --- | --- |",
-        n = latest.cells
+    let of_roofline =
+        |mlups: f64, c: &Comparison| format!("{:.0} %", 100.0 * mlups / c.roofline_mlups);
+    table(
+        &mut md,
+        &[
+            &format!("{}³", latest.cells),
+            "threads",
+            "ours MLUPS",
+            "ours % roofline",
+            "lbmpy default MLUPS (pass)",
+            "lbmpy default % roofline",
+            &format!("**ours ÷ lbmpy default** (target ≥ {TARGET_RATIO})"),
+            "lbmpy best MLUPS (variant, pass)",
+            "lbmpy best % roofline",
+            "ours ÷ lbmpy best",
+        ],
+        latest.comparison.iter().map(|c| {
+            vec![
+                c.precision.clone(),
+                c.threads.to_string(),
+                format!("{:.1}", c.ours_mlups),
+                of_roofline(c.ours_mlups, c),
+                format!("{:.1} ({})", c.plain_mlups, c.plain_pass),
+                of_roofline(c.plain_mlups, c),
+                format!(
+                    "**{:.2}** {}",
+                    c.ratio_to_plain,
+                    if c.ratio_to_plain >= TARGET_RATIO {
+                        "met"
+                    } else {
+                        "not met"
+                    }
+                ),
+                format!("{:.1} ({}, {})", c.best_mlups, c.best_variant, c.best_pass),
+                of_roofline(c.best_mlups, c),
+                format!("{:.2}", c.ratio_to_best),
+            ]
+        }),
     );
-    for c in &latest.comparison {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {:.1} ({}, {}) | {:.0} % | {:.1} | {:.0} % | **{:.2}** {} |",
-            c.precision,
-            c.threads,
-            c.peer_mlups,
-            c.peer_variant,
-            c.peer_pass,
-            100.0 * c.peer_mlups / c.roofline_mlups,
-            c.ours_mlups,
-            100.0 * c.ours_mlups / c.roofline_mlups,
-            c.ratio,
-            if c.ratio >= TARGET_RATIO {
-                "met"
-            } else {
-                "not met"
-            }
-        );
-    }
     let _ = writeln!(
         md,
         "\nEvery peer run (MLUPS: median, min-max of the blocks; cpu/wall ≈ threads when not \
-         time-sliced):\n\n\
-         | pass | precision | threads | variant | median | min-max | cpu/wall |\n\
-         | --- | --- | --- | --- | --- | --- | --- |"
+         time-sliced):\n"
     );
-    for p in &latest.peer {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} | {:.1} | {:.1}-{:.1} | {:.2} |",
-            p.pass,
-            p.precision,
-            p.threads,
-            p.variant,
-            p.median_mlups,
-            p.min_mlups,
-            p.max_mlups,
-            p.cpu_per_wall
-        );
-    }
-    let _ = writeln!(
-        md,
-        "\nOurs at {n}³, BGK:\n\n\
-         | precision | threads | MLUPS | bare copy MLUPS | roofline MLUPS |\n\
-         | --- | --- | --- | --- | --- |",
-        n = latest.cells
+    table(
+        &mut md,
+        &[
+            "pass",
+            "precision",
+            "threads",
+            "variant",
+            "median",
+            "min-max",
+            "cpu/wall",
+        ],
+        latest.peer.iter().map(|p| {
+            vec![
+                p.pass.clone(),
+                p.precision.clone(),
+                p.threads.to_string(),
+                p.variant.clone(),
+                format!("{:.1}", p.median_mlups),
+                format!("{:.1}-{:.1}", p.min_mlups, p.max_mlups),
+                format!("{:.2}", p.cpu_per_wall),
+            ]
+        }),
     );
-    for o in &latest.ours {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {:.1} | {:.1} | {:.1} |",
-            o.precision, o.threads, o.mlups, o.bare_copy_mlups, o.roofline_mlups
-        );
-    }
+    let _ = writeln!(md, "\nOurs at {}³, BGK:\n", latest.cells);
+    table(
+        &mut md,
+        &[
+            "precision",
+            "threads",
+            "MLUPS",
+            "bare copy MLUPS",
+            "roofline MLUPS",
+        ],
+        latest.ours.iter().map(|o| {
+            vec![
+                o.precision.clone(),
+                o.threads.to_string(),
+                format!("{:.1}", o.mlups),
+                format!("{:.1}", o.bare_copy_mlups),
+                format!("{:.1}", o.roofline_mlups),
+            ]
+        }),
+    );
     let _ = writeln!(
         md,
         "\nPeer correctness (`--check`, {CHECK_CELLS}³, 2 threads): relative error of the \
          viscosity from the shear wave's decay over 200 steps. ω = 1 is exact for BGK; at \
-         ω = 1.8 the equilibrium-only start adds a ~2.5 % start-up bias (the script's docstring).\n\n\
-         | precision | variant | ω | rel. error of ν |\n\
-         | --- | --- | --- | --- |"
+         ω = 1.8 the equilibrium-only start adds a ~2.5 % start-up bias (the script's docstring).\n"
     );
-    for c in &latest.checks {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {:.2e} |",
-            c.precision, c.variant, c.omega, c.nu_rel_err
-        );
-    }
-    let _ = writeln!(
-        md,
-        "\n## History (ours ÷ lbmpy at {n}³)\n\n\
-         | date (UTC) | commit | case | lbmpy | ours | ratio |\n\
-         | --- | --- | --- | --- | --- | --- |",
-        n = latest.cells
+    table(
+        &mut md,
+        &["precision", "variant", "ω", "rel. error of ν"],
+        latest.checks.iter().map(|c| {
+            vec![
+                c.precision.clone(),
+                c.variant.clone(),
+                c.omega.to_string(),
+                format!("{:.2e}", c.nu_rel_err),
+            ]
+        }),
     );
-    for r in records {
-        for c in &r.comparison {
-            let _ = writeln!(
-                md,
-                "| {} | `{}` | {} {}T | {:.1} | {:.1} | {:.2} |",
-                r.date_utc, r.commit, c.precision, c.threads, c.peer_mlups, c.ours_mlups, c.ratio
-            );
-        }
-    }
+    let _ = writeln!(md, "\n## History (ours ÷ lbmpy at {}³)\n", latest.cells);
+    table(
+        &mut md,
+        &[
+            "date (UTC)",
+            "commit",
+            "case",
+            "ours",
+            "lbmpy default",
+            "ours ÷ default",
+            "lbmpy best (variant)",
+            "ours ÷ best",
+        ],
+        records.iter().flat_map(|r| {
+            r.comparison.iter().map(|c| {
+                vec![
+                    r.date_utc.clone(),
+                    format!("`{}`", r.commit),
+                    format!("{} {}T", c.precision, c.threads),
+                    format!("{:.1}", c.ours_mlups),
+                    format!("{:.1}", c.plain_mlups),
+                    format!("{:.2}", c.ratio_to_plain),
+                    format!("{:.1} ({})", c.best_mlups, c.best_variant),
+                    format!("{:.2}", c.ratio_to_best),
+                ]
+            })
+        }),
+    );
     md
+}
+
+/// Appends a markdown table: the header, its rule, one line per row.
+fn table(md: &mut String, header: &[&str], rows: impl IntoIterator<Item = Vec<String>>) {
+    let _ = writeln!(md, "| {} |", header.join(" | "));
+    let _ = writeln!(md, "|{}", " --- |".repeat(header.len()));
+    for row in rows {
+        let _ = writeln!(md, "| {} |", row.join(" | "));
+    }
 }
 
 #[cfg(test)]
@@ -727,6 +802,7 @@ mod tests {
         };
         let peer = [
             run("A", "plain", 50.0),
+            run("B", "plain", 40.0),
             run("A", "vectorize", 70.0),
             run("B", "vectorize", 80.0),
         ];
@@ -739,9 +815,11 @@ mod tests {
         }];
         let c = &compare(&peer, &ours).unwrap()[0];
         assert_eq!(
-            (c.peer_pass.as_str(), c.peer_variant.as_str()),
+            (c.best_pass.as_str(), c.best_variant.as_str()),
             ("B", "vectorize")
         );
-        assert_eq!(c.ratio, 1.5);
+        assert_eq!(c.ratio_to_best, 1.5);
+        assert_eq!((c.plain_pass.as_str(), c.plain_mlups), ("A", 50.0));
+        assert_eq!(c.ratio_to_plain, 2.4);
     }
 }

@@ -12,7 +12,7 @@
 //!    valgrind finds errors or leaks).
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use anyhow::{bail, Context, Result};
@@ -192,6 +192,33 @@ pub fn run_c() -> Result<()> {
     Ok(())
 }
 
+/// The interpreter of the venv `root/<name>` that can import `modules` (a Python import
+/// list), creating the venv and installing the pinned `packages` from PyPI when it cannot
+/// (shared by the pytest run and `cargo xtask peer`).
+pub(crate) fn python_venv(
+    root: &Path,
+    name: &str,
+    modules: &str,
+    packages: &[&str],
+) -> Result<PathBuf> {
+    let venv = root.join(name);
+    let python = venv.join("bin").join("python");
+    let ready = python.is_file()
+        && Command::new(&python)
+            .args(["-c", &format!("import {modules}")])
+            .status()
+            .is_ok_and(|s| s.success());
+    if !ready {
+        checked(Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
+        checked(
+            Command::new(&python)
+                .args(["-m", "pip", "install", "--quiet"])
+                .args(packages),
+        )?;
+    }
+    Ok(python)
+}
+
 /// Creates `.venv` with the pinned fmpy and pytest when needed, then runs pytest.
 fn pytest(root: &Path) -> Result<(usize, usize)> {
     let tests = root.join("tests").join("fmpy");
@@ -200,17 +227,7 @@ fn pytest(root: &Path) -> Result<(usize, usize)> {
         let name = name.to_string_lossy();
         name.starts_with("test_") && name.ends_with(".py")
     });
-    let venv = root.join(".venv");
-    let python = venv.join("bin").join("python");
-    let ready = python.is_file()
-        && Command::new(&python)
-            .args(["-c", "import fmpy, pytest"])
-            .status()
-            .is_ok_and(|s| s.success());
-    if !ready {
-        checked(Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
-        checked(Command::new(&python).args(["-m", "pip", "install", "--quiet", FMPY, PYTEST]))?;
-    }
+    let python = python_venv(root, ".venv", "fmpy, pytest", &[FMPY, PYTEST])?;
     let (status, output) = tee(Command::new(&python)
         .args(["-m", "pytest", "-q"])
         .arg(&tests)
