@@ -9,6 +9,7 @@ mod cfd;
 mod characterize;
 mod experiment;
 mod master;
+mod plot;
 mod run;
 
 use clap::{Parser, Subcommand};

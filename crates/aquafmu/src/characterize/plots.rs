@@ -5,16 +5,9 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::sweep::{fit, mean_0_45, select, CharacterizeArgs, Point};
+use crate::plot::{self, axes, canvas, dot_mark};
 
 const SIZE: (u32, u32) = (900, 600);
-const COLOURS: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-];
 
 /// One curve: label, points `(x, y)`, and optionally a fitted `a x + b x²` to draw.
 type Curve = (String, Vec<(f64, f64)>, Option<(f64, f64)>);
@@ -42,28 +35,20 @@ fn chart(
         });
     let pad_x = 0.05 * (x1 - x0).max(1e-6);
     let pad_y = 0.08 * (y1 - y0).max(1e-6);
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(
-            (x0.min(0.0) - pad_x)..(x1 + pad_x),
-            (y0.min(0.0) - pad_y)..(y1 + pad_y),
-        )?;
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .draw()?;
+    let root = canvas(path, SIZE)?;
+    let mut chart = axes(
+        &root,
+        Some((title, 22)),
+        45,
+        (x_desc, (x0.min(0.0) - pad_x)..(x1 + pad_x)),
+        (y_desc, (y0.min(0.0) - pad_y)..(y1 + pad_y)),
+    )?;
     for (i, (label, pts, fitted)) in curves.iter().enumerate() {
-        let colour = COLOURS[i % COLOURS.len()];
+        let colour = plot::colour(i);
         chart
             .draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))?
             .label(label.as_str())
-            .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
+            .legend(dot_mark(colour, 4));
         if let Some((a, b)) = fitted {
             let n = 50;
             let line = (0..=n).map(|k| {
@@ -75,12 +60,7 @@ fn chart(
             chart.draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(1)))?;
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()?;
+    plot::legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present()?;
     Ok(())
 }
@@ -91,6 +71,26 @@ fn with_fit(label: String, pts: Vec<(f64, f64)>) -> Curve {
         (f.a, f.b)
     });
     (label, pts, f)
+}
+
+/// One curve per surge speed `u`: the damping at `u` against `x`, read from the
+/// `(speed, damping)` points `at(x)` of each `x` (an `x` without that speed is left out).
+fn per_speed(speeds: &[f64], xs: &[f64], at: impl Fn(f64) -> Vec<(f64, f64)>) -> Vec<Curve> {
+    speeds
+        .iter()
+        .map(|&u| {
+            let pts = xs
+                .iter()
+                .filter_map(|&x| {
+                    at(x)
+                        .into_iter()
+                        .find(|p| (p.0 - u).abs() < 1e-9)
+                        .map(|p| (x, p.1))
+                })
+                .collect();
+            (format!("u = {u} m/s"), pts, None)
+        })
+        .collect()
 }
 
 /// Writes fig5a/5b/6a/7/8 and the resolution plot into `out`.
@@ -110,24 +110,10 @@ pub fn all(out: &Path, args: &CharacterizeArgs, points: &[Point]) -> anyhow::Res
         &curves,
     )?;
     // Fig. 5b: damping vs deflection angle per speed
-    let curves: Vec<Curve> = args
-        .speeds
-        .iter()
-        .map(|&u| {
-            let mut pts: Vec<(f64, f64)> = args
-                .angles
-                .iter()
-                .filter_map(|&a| {
-                    select(points, dx, a, 0.0)
-                        .into_iter()
-                        .find(|p| (p.0 - u).abs() < 1e-9)
-                        .map(|p| (a, p.1))
-                })
-                .collect();
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            (format!("u = {u} m/s"), pts, None)
-        })
-        .collect();
+    let mut curves = per_speed(&args.speeds, &args.angles, |a| select(points, dx, a, 0.0));
+    for (_, pts, _) in &mut curves {
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
     chart(
         &out.join("fig5b_damping_vs_angle.png"),
         "Surge damping vs deflection angle, still water",
@@ -152,22 +138,7 @@ pub fn all(out: &Path, args: &CharacterizeArgs, points: &[Point]) -> anyhow::Res
         &curves,
     )?;
     // Fig. 7: damping vs disturbance per surge speed
-    let curves: Vec<Curve> = args
-        .speeds
-        .iter()
-        .map(|&u| {
-            let pts: Vec<(f64, f64)> = disturbances
-                .iter()
-                .filter_map(|&v| {
-                    mean(v)
-                        .into_iter()
-                        .find(|p| (p.0 - u).abs() < 1e-9)
-                        .map(|p| (v, p.1))
-                })
-                .collect();
-            (format!("u = {u} m/s"), pts, None)
-        })
-        .collect();
+    let curves = per_speed(&args.speeds, &disturbances, mean);
     chart(
         &out.join("fig7_damping_vs_disturbance.png"),
         "Surge damping vs sway disturbance",

@@ -17,6 +17,8 @@ use robot::lbm_plant::{LbmPlant, LbmPlantConfig};
 use robot::surrogate::{Plant, PlantConfig};
 use serde::{Deserialize, Serialize};
 
+use crate::plot::{axes, canvas, dot_mark, legend, line_mark, PALETTE};
+
 /// Options of `aquafmu cfd thrust`.
 #[derive(clap::Args, Clone)]
 pub struct ThrustArgs {
@@ -202,8 +204,8 @@ fn record_steady(path: &std::path::Path, row: SteadyRow) -> anyhow::Result<Vec<S
     Ok(rows)
 }
 
-const BLUE: RGBColor = RGBColor(31, 119, 180);
-const ORANGE: RGBColor = RGBColor(255, 127, 14);
+const BLUE: RGBColor = PALETTE[0];
+const ORANGE: RGBColor = PALETTE[1];
 const GREY: RGBColor = RGBColor(120, 120, 120);
 
 /// A labelled curve: drawn as a line, or as dots.
@@ -222,19 +224,14 @@ fn speed_chart(
     (y_desc, y_max): (&str, f64),
     curves: Vec<Curve>,
 ) -> anyhow::Result<()> {
-    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(caption, ("sans-serif", 22))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..x_max, 0.0..y_max)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .draw()?;
+    let root = canvas(path, (900, 600))?;
+    let mut chart = axes(
+        &root,
+        Some((caption, 22)),
+        45,
+        (x_desc, 0.0..x_max),
+        (y_desc, 0.0..y_max),
+    )?;
     for curve in curves {
         let colour = curve.colour;
         if curve.dots {
@@ -246,22 +243,15 @@ fn speed_chart(
                         .map(|p| Circle::new(p, 6, colour.filled())),
                 )?
                 .label(curve.label)
-                .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
+                .legend(dot_mark(colour, 5));
         } else {
             chart
                 .draw_series(LineSeries::new(curve.points, colour.stroke_width(2)))?
                 .label(curve.label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
+                .legend(line_mark(colour));
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     root.present()?;
     Ok(())
 }

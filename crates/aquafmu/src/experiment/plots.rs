@@ -9,16 +9,11 @@ use plotters::prelude::*;
 
 use super::Scenario;
 use crate::master::Recording;
+use crate::plot::{self, axes, canvas, line_mark};
 
 const SIZE: (u32, u32) = (1200, 900);
 /// One line of a panel: label, colour, values over time.
 type Series = (String, RGBColor, Vec<f64>);
-const COLOURS: [RGBColor; 4] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-];
 
 /// Writes `trajectories.png`, `errors.png` and `disturbance.png` into `directory`.
 /// `runs` holds (controller label, recording) in the paper's controller order.
@@ -78,49 +73,36 @@ fn trajectories(
     let x_range = range(xs.iter().map(Vec::as_slice).chain([reference_x.as_slice()]));
     let y_range = range(ys.iter().map(Vec::as_slice).chain([reference_y.as_slice()]));
 
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "{}: trajectories (seed 0), {}",
-                scenario.name, scenario.title
-            ),
-            ("sans-serif", 24),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x_range, y_range)?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .draw()?;
+    let root = canvas(path, SIZE)?;
+    let caption = format!(
+        "{}: trajectories (seed 0), {}",
+        scenario.name, scenario.title
+    );
+    let mut chart = axes(
+        &root,
+        Some((&caption, 24)),
+        45,
+        ("x (m)", x_range),
+        ("y (m)", y_range),
+    )?;
     chart
         .draw_series(LineSeries::new(
             reference_x.iter().copied().zip(reference_y.iter().copied()),
             BLACK.stroke_width(2),
         ))?
         .label("reference")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+        .legend(line_mark(BLACK));
     for (index, ((label, _), (x, y))) in runs.iter().zip(xs.iter().zip(&ys)).enumerate() {
-        let colour = COLOURS[index % COLOURS.len()];
+        let colour = plot::colour(index);
         chart
             .draw_series(LineSeries::new(
                 x.iter().copied().zip(y.iter().copied()),
                 colour.stroke_width(1),
             ))?
             .label(*label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
+            .legend(line_mark(colour));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    plot::legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
     root.present()?;
     Ok(())
 }
@@ -134,23 +116,19 @@ fn panels(
     units: &str,
     panels: [(&str, Vec<Series>); 2],
 ) -> anyhow::Result<()> {
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
+    let root = canvas(path, SIZE)?;
     let root = root.titled(title, ("sans-serif", 24))?;
     let areas = root.split_evenly((2, 1));
     let t_range = range([time]);
     for (area, (axis, series)) in areas.iter().zip(panels) {
         let value_range = range(series.iter().map(|(_, _, values)| values.as_slice()));
-        let mut chart = ChartBuilder::on(area)
-            .margin(15)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(t_range.clone(), value_range)?;
-        chart
-            .configure_mesh()
-            .x_desc("t (s)")
-            .y_desc(format!("{axis} ({units})"))
-            .draw()?;
+        let mut chart = axes(
+            area,
+            None,
+            40,
+            ("t (s)", t_range.clone()),
+            (&format!("{axis} ({units})"), value_range),
+        )?;
         for (label, colour, values) in series {
             chart
                 .draw_series(LineSeries::new(
@@ -158,15 +136,9 @@ fn panels(
                     colour.stroke_width(1),
                 ))?
                 .label(label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
+                .legend(line_mark(colour));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
+        plot::legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
     }
     root.present()?;
     Ok(())
@@ -180,7 +152,7 @@ fn errors(path: &Path, scenario: &Scenario, runs: &[(&str, &Recording)]) -> anyh
     let mut x = Vec::new();
     let mut y = Vec::new();
     for (index, (label, recording)) in runs.iter().enumerate() {
-        let colour = COLOURS[index % COLOURS.len()];
+        let colour = plot::colour(index);
         x.push((label.to_string(), colour, column(recording, "error.x")?));
         y.push((label.to_string(), colour, column(recording, "error.y")?));
     }
@@ -214,7 +186,7 @@ fn disturbance(
     let mut truths_x = Vec::new();
     let mut truths_y = Vec::new();
     for ((index, (label, recording)), true_colour) in eso_runs.zip(truth) {
-        let colour = COLOURS[index % COLOURS.len()];
+        let colour = plot::colour(index);
         x.push((
             format!("ESO, {label}"),
             colour,
