@@ -6,25 +6,10 @@ use std::path::PathBuf;
 
 use aquafmu_controller::model::{ControllerModel, DAMPING_TABLE_FILE};
 use aquafmu_controller::variables::{model_info, vr};
-use fmi2::abi::Status;
-use fmi2::model::{FmuModel, InstantiateContext, LogSink, VariableKind};
+use fmi2::model::{FmuModel, InstantiateContext, RecordingLog, VariableKind};
 use nalgebra::Vector2;
 use robot::damping::DampingTable;
 use robot::surrogate::{Plant, PlantConfig};
-
-/// Collects log lines.
-#[derive(Default)]
-struct Log(Vec<(Status, String, String)>);
-
-impl LogSink for Log {
-    fn log(&mut self, status: Status, category: &str, message: &str) {
-        self.0
-            .push((status, category.to_owned(), message.to_owned()));
-    }
-    fn is_enabled(&self, _category: &str) -> bool {
-        true
-    }
-}
 
 fn crate_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -88,7 +73,7 @@ fn every_variable_is_implemented_and_starts_at_its_start_value() {
 /// rest 0.5 m from an external reference at the origin).
 fn commands_with_step(h: f64, until: f64) -> Vec<(f64, [f64; 3])> {
     let mut c = controller();
-    let mut log = Log::default();
+    let mut log = RecordingLog::default();
     c.set_integer(vr::TRAJECTORY, 0).unwrap();
     set_measurement(&mut c, [0.5, -0.2, 0.0, 0.0, 0.0, 0.0]);
     c.exit_initialization_mode(&mut log).unwrap();
@@ -132,7 +117,7 @@ fn samples_fall_on_multiples_of_the_sample_time_whatever_the_step() {
 #[test]
 fn closed_loop_with_the_plant_follows_the_line_against_a_cross_current() {
     let mut c = controller();
-    let mut log = Log::default();
+    let mut log = RecordingLog::default();
     c.set_integer(vr::MODE, 3).unwrap();
     c.set_integer(vr::TRAJECTORY, 2).unwrap();
     c.exit_initialization_mode(&mut log).unwrap();
@@ -171,10 +156,10 @@ fn closed_loop_with_the_plant_follows_the_line_against_a_cross_current() {
 #[test]
 fn saved_state_continues_bit_identically() {
     let mut c = controller();
-    let mut log = Log::default();
+    let mut log = RecordingLog::default();
     c.set_integer(vr::TRAJECTORY, 1).unwrap();
     c.exit_initialization_mode(&mut log).unwrap();
-    let drive = |c: &mut ControllerModel, log: &mut Log, k: usize| {
+    let drive = |c: &mut ControllerModel, log: &mut RecordingLog, k: usize| {
         let t = k as f64 * 0.1;
         set_measurement(c, [-3.0 + 0.01 * t, -3.0 + 0.002 * t, 0.0, 0.05, 0.0, 0.0]);
         c.do_step(t, 0.1, log).unwrap();
@@ -197,6 +182,8 @@ fn inconsistent_horizons_are_refused_at_initialisation() {
     let mut c = controller();
     c.set_integer(vr::HORIZON_P, 4).unwrap();
     c.set_integer(vr::HORIZON_C, 5).unwrap();
-    let err = c.exit_initialization_mode(&mut Log::default()).unwrap_err();
+    let err = c
+        .exit_initialization_mode(&mut RecordingLog::default())
+        .unwrap_err();
     assert!(err.to_string().contains("horizon_c"), "{err}");
 }

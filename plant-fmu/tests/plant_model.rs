@@ -7,23 +7,9 @@ use aquafmu_plant::model::{PlantModel, DAMPING_TABLE_FILE};
 use aquafmu_plant::variables::{model_info, vr};
 use fmi2::abi::Status;
 use fmi2::model::{
-    BaseType, Causality, FmuModel, InstantiateContext, LogSink, ModelError, VariableKind,
+    BaseType, Causality, FmuModel, InstantiateContext, ModelError, RecordingLog, VariableKind,
 };
 use robot::damping::DampingTable;
-
-/// Collects log lines.
-#[derive(Default)]
-struct Log(Vec<(Status, String, String)>);
-
-impl LogSink for Log {
-    fn log(&mut self, status: Status, category: &str, message: &str) {
-        self.0
-            .push((status, category.to_owned(), message.to_owned()));
-    }
-    fn is_enabled(&self, _category: &str) -> bool {
-        true
-    }
-}
 
 fn crate_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -207,9 +193,9 @@ fn start_time_and_steps_move_the_plant() {
     let mut model = plant();
     model.setup_experiment(10.0, None, None).unwrap();
     model.set_real(vr::TAU_X, 1.36).unwrap();
-    let mut log = Log::default();
+    let mut log = RecordingLog::default();
     model.exit_initialization_mode(&mut log).unwrap();
-    assert!(log.0.iter().any(|(s, c, m)| *s == Status::Ok
+    assert!(log.messages.iter().any(|(s, c, m)| *s == Status::Ok
         && c == "logPlant"
         && m.contains("surrogate plant: mass 6.7 kg")));
     for i in 0..400 {
@@ -232,11 +218,13 @@ fn fidelity_one_runs_the_ib_lbm_plant_and_its_state_round_trips() {
     let mut model = plant();
     model.set_integer(vr::FIDELITY, 1).unwrap();
     model.set_real(vr::LBM_DX, 0.1).unwrap();
-    model.exit_initialization_mode(&mut Log::default()).unwrap();
+    model
+        .exit_initialization_mode(&mut RecordingLog::default())
+        .unwrap();
     model.set_real(vr::TAU_X, 2.0).unwrap();
     let mut t = 0.0;
     for _ in 0..5 {
-        model.do_step(t, 0.1, &mut Log::default()).unwrap();
+        model.do_step(t, 0.1, &mut RecordingLog::default()).unwrap();
         t += 0.1;
     }
     let u = model.get_real(vr::U).unwrap();
@@ -246,7 +234,7 @@ fn fidelity_one_runs_the_ib_lbm_plant_and_its_state_round_trips() {
     let run = |m: &mut PlantModel, t0: f64| -> Vec<f64> {
         let mut out = Vec::new();
         for k in 0..3 {
-            m.do_step(t0 + 0.1 * f64::from(k), 0.1, &mut Log::default())
+            m.do_step(t0 + 0.1 * f64::from(k), 0.1, &mut RecordingLog::default())
                 .unwrap();
             out.push(m.get_real(vr::X).unwrap());
             out.push(m.get_real(vr::F_HYDRO_X).unwrap());
@@ -268,7 +256,7 @@ fn saved_state_bytes_continue_the_run_exactly() {
     model.set_real(vr::TAU_X, 2.0).unwrap();
     model.set_real(vr::TAU_N, 0.05).unwrap();
     model.set_real(vr::CURRENT_Y, 0.2).unwrap();
-    let mut log = Log::default();
+    let mut log = RecordingLog::default();
     model.exit_initialization_mode(&mut log).unwrap();
     for i in 0..7 {
         model.do_step(0.1 * i as f64, 0.1, &mut log).unwrap();
@@ -280,7 +268,7 @@ fn saved_state_bytes_continue_the_run_exactly() {
         .filter(|v| v.base_type() == BaseType::Real)
         .map(|v| v.value_reference)
         .collect();
-    let record = |m: &mut PlantModel, log: &mut Log| -> Vec<u64> {
+    let record = |m: &mut PlantModel, log: &mut RecordingLog| -> Vec<u64> {
         let mut values = Vec::new();
         for i in 0..20 {
             m.do_step(0.7 + 0.037 * i as f64, 0.037, log).unwrap();

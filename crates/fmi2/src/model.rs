@@ -991,6 +991,25 @@ pub trait LogSink {
     fn is_enabled(&self, category: &str) -> bool;
 }
 
+/// A [`LogSink`] that keeps every message, every category enabled: for driving a model
+/// directly, without an instance (the FMU crates' model tests).
+#[derive(Debug, Default)]
+pub struct RecordingLog {
+    /// The messages so far as (status, category, message), oldest first.
+    pub messages: Vec<(Status, String, String)>,
+}
+
+impl LogSink for RecordingLog {
+    fn log(&mut self, status: Status, category: &str, message: &str) {
+        self.messages
+            .push((status, category.to_owned(), message.to_owned()));
+    }
+
+    fn is_enabled(&self, _category: &str) -> bool {
+        true
+    }
+}
+
 /// What a model is told when it is created.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InstantiateContext {
