@@ -597,32 +597,73 @@ impl Instance {
         self.fail(function, Status::Error, error)
     }
 
-    /// `fmi2GetReal`.
-    pub fn get_real(&mut self, vrs: &[ValueReference], values: &mut [f64]) -> Status {
-        const F: &str = "fmi2GetReal";
-        if let Err(status) = self
-            .check_lengths(F, vrs.len(), values.len())
-            .and_then(|()| self.check_access(F, BaseType::Real, vrs, Access::Get))
-        {
+    /// The checks of a get/set call with one value per value reference: lengths, then access.
+    fn check_call(
+        &mut self,
+        function: &str,
+        base_type: BaseType,
+        vrs: &[ValueReference],
+        values: usize,
+        access: Access,
+    ) -> Result<(), Status> {
+        self.check_lengths(function, vrs.len(), values)
+            .and_then(|()| self.check_access(function, base_type, vrs, access))
+    }
+
+    /// The body of the typed getters: the checks, then one model call per value reference.
+    fn get_values<T>(
+        &mut self,
+        function: &str,
+        base_type: BaseType,
+        vrs: &[ValueReference],
+        values: &mut [T],
+        get: impl Fn(&(dyn FmuModel + 'static), ValueReference) -> Result<T, ModelError>,
+    ) -> Status {
+        if let Err(status) = self.check_call(function, base_type, vrs, values.len(), Access::Get) {
             return status;
         }
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            match self.model.get_real(*vr) {
+            match get(self.model.as_ref(), *vr) {
                 Ok(v) => *value = v,
-                Err(error) => return self.model_failure(F, error),
+                Err(error) => return self.model_failure(function, error),
             }
         }
         Status::Ok
+    }
+
+    /// The end of the typed setters, once every value passed the checks: one model call per
+    /// value reference.
+    fn apply_values<T: Copy>(
+        &mut self,
+        function: &str,
+        vrs: &[ValueReference],
+        values: &[T],
+        set: impl Fn(&mut (dyn FmuModel + 'static), ValueReference, T) -> Result<(), ModelError>,
+    ) -> Status {
+        for (&vr, &value) in vrs.iter().zip(values) {
+            if let Err(error) = set(self.model.as_mut(), vr, value) {
+                return self.model_failure(function, error);
+            }
+        }
+        Status::Ok
+    }
+
+    /// `fmi2GetReal`.
+    pub fn get_real(&mut self, vrs: &[ValueReference], values: &mut [f64]) -> Status {
+        self.get_values(
+            "fmi2GetReal",
+            BaseType::Real,
+            vrs,
+            values,
+            FmuModel::get_real,
+        )
     }
 
     /// `fmi2SetReal`: every value must be finite and within the variable's `min`/`max`.
     pub fn set_real(&mut self, vrs: &[ValueReference], values: &[f64]) -> Status {
         const F: &str = "fmi2SetReal";
         self.trace(|| format!("{F}(vr={vrs:?}, value={values:?})"));
-        if let Err(status) = self
-            .check_lengths(F, vrs.len(), values.len())
-            .and_then(|()| self.check_access(F, BaseType::Real, vrs, Access::Set))
-        {
+        if let Err(status) = self.check_call(F, BaseType::Real, vrs, values.len(), Access::Set) {
             return status;
         }
         for (&vr, &value) in vrs.iter().zip(values) {
@@ -651,40 +692,25 @@ impl Instance {
                 return self.fail(F, Status::Error, message);
             }
         }
-        for (&vr, &value) in vrs.iter().zip(values) {
-            if let Err(error) = self.model.set_real(vr, value) {
-                return self.model_failure(F, error);
-            }
-        }
-        Status::Ok
+        self.apply_values(F, vrs, values, FmuModel::set_real)
     }
 
     /// `fmi2GetInteger`.
     pub fn get_integer(&mut self, vrs: &[ValueReference], values: &mut [i32]) -> Status {
-        const F: &str = "fmi2GetInteger";
-        if let Err(status) = self
-            .check_lengths(F, vrs.len(), values.len())
-            .and_then(|()| self.check_access(F, BaseType::Integer, vrs, Access::Get))
-        {
-            return status;
-        }
-        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            match self.model.get_integer(*vr) {
-                Ok(v) => *value = v,
-                Err(error) => return self.model_failure(F, error),
-            }
-        }
-        Status::Ok
+        self.get_values(
+            "fmi2GetInteger",
+            BaseType::Integer,
+            vrs,
+            values,
+            FmuModel::get_integer,
+        )
     }
 
     /// `fmi2SetInteger`: every value must be within the variable's `min`/`max`.
     pub fn set_integer(&mut self, vrs: &[ValueReference], values: &[i32]) -> Status {
         const F: &str = "fmi2SetInteger";
         self.trace(|| format!("{F}(vr={vrs:?}, value={values:?})"));
-        if let Err(status) = self
-            .check_lengths(F, vrs.len(), values.len())
-            .and_then(|()| self.check_access(F, BaseType::Integer, vrs, Access::Set))
-        {
+        if let Err(status) = self.check_call(F, BaseType::Integer, vrs, values.len(), Access::Set) {
             return status;
         }
         for (&vr, &value) in vrs.iter().zip(values) {
@@ -701,48 +727,28 @@ impl Instance {
                 }
             }
         }
-        for (&vr, &value) in vrs.iter().zip(values) {
-            if let Err(error) = self.model.set_integer(vr, value) {
-                return self.model_failure(F, error);
-            }
-        }
-        Status::Ok
+        self.apply_values(F, vrs, values, FmuModel::set_integer)
     }
 
     /// `fmi2GetBoolean`.
     pub fn get_boolean(&mut self, vrs: &[ValueReference], values: &mut [bool]) -> Status {
-        const F: &str = "fmi2GetBoolean";
-        if let Err(status) = self
-            .check_lengths(F, vrs.len(), values.len())
-            .and_then(|()| self.check_access(F, BaseType::Boolean, vrs, Access::Get))
-        {
-            return status;
-        }
-        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            match self.model.get_boolean(*vr) {
-                Ok(v) => *value = v,
-                Err(error) => return self.model_failure(F, error),
-            }
-        }
-        Status::Ok
+        self.get_values(
+            "fmi2GetBoolean",
+            BaseType::Boolean,
+            vrs,
+            values,
+            FmuModel::get_boolean,
+        )
     }
 
     /// `fmi2SetBoolean`.
     pub fn set_boolean(&mut self, vrs: &[ValueReference], values: &[bool]) -> Status {
         const F: &str = "fmi2SetBoolean";
         self.trace(|| format!("{F}(vr={vrs:?}, value={values:?})"));
-        if let Err(status) = self
-            .check_lengths(F, vrs.len(), values.len())
-            .and_then(|()| self.check_access(F, BaseType::Boolean, vrs, Access::Set))
-        {
+        if let Err(status) = self.check_call(F, BaseType::Boolean, vrs, values.len(), Access::Set) {
             return status;
         }
-        for (&vr, &value) in vrs.iter().zip(values) {
-            if let Err(error) = self.model.set_boolean(vr, value) {
-                return self.model_failure(F, error);
-            }
-        }
-        Status::Ok
+        self.apply_values(F, vrs, values, FmuModel::set_boolean)
     }
 
     /// `fmi2GetString`: appends one string per value reference to `values` (cleared first).
@@ -768,18 +774,10 @@ impl Instance {
     pub fn set_string(&mut self, vrs: &[ValueReference], values: &[&str]) -> Status {
         const F: &str = "fmi2SetString";
         self.trace(|| format!("{F}(vr={vrs:?}, value={values:?})"));
-        if let Err(status) = self
-            .check_lengths(F, vrs.len(), values.len())
-            .and_then(|()| self.check_access(F, BaseType::String, vrs, Access::Set))
-        {
+        if let Err(status) = self.check_call(F, BaseType::String, vrs, values.len(), Access::Set) {
             return status;
         }
-        for (&vr, value) in vrs.iter().zip(values) {
-            if let Err(error) = self.model.set_string(vr, value) {
-                return self.model_failure(F, error);
-            }
-        }
-        Status::Ok
+        self.apply_values(F, vrs, values, FmuModel::set_string)
     }
 
     /// `fmi2GetStatus` (no asynchronous stepping, so no status to give).
