@@ -6,6 +6,8 @@ use std::process::Command;
 
 use robot::damping::DampingTable;
 
+mod common;
+
 fn fmu_dir() -> PathBuf {
     let directory = std::env::var_os("AQUAFMU_FMU_DIR")
         .map(PathBuf::from)
@@ -73,24 +75,7 @@ fn run(system: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
-    let mut reader = csv::Reader::from_path(&csv_path).unwrap();
-    let header = reader
-        .headers()
-        .unwrap()
-        .iter()
-        .map(str::to_owned)
-        .collect();
-    let rows = reader
-        .records()
-        .map(|record| {
-            record
-                .unwrap()
-                .iter()
-                .map(|field| field.parse().unwrap())
-                .collect()
-        })
-        .collect();
-    (header, rows)
+    common::read_csv(&csv_path)
 }
 
 fn column(header: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {

@@ -11,6 +11,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod common;
+
 const FIXTURE_XML: &str = include_str!("fixtures/integrator.xml");
 
 /// Compiles the fixture FMU into `directory/<name>.fmu`, with `xml` as its model description
@@ -87,27 +89,20 @@ fn run_ok(directory: &Path, toml: &str) -> Vec<Vec<f64>> {
         "aquafmu run failed: {}",
         String::from_utf8_lossy(&output.stderr)
     );
-    let mut reader = csv::Reader::from_path(&csv).unwrap();
-    assert_eq!(
-        reader.headers().unwrap(),
-        vec!["time", "a.x", "b.x", "a.steps"]
-    );
-    reader
-        .records()
-        .map(|record| {
-            record
-                .unwrap()
-                .iter()
-                .map(|field| field.parse().unwrap())
-                .collect()
-        })
-        .collect()
+    let (header, rows) = common::read_csv(&csv);
+    assert_eq!(header, ["time", "a.x", "b.x", "a.steps"]);
+    rows
 }
 
 fn run_err(directory: &Path, toml: &str) -> String {
     let (output, _) = run_system(directory, toml);
     assert!(!output.status.success(), "aquafmu run should have failed");
     String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+/// The error output of the oscillator system (Gauss-Seidel, 10 steps) on `fmu`, which must fail.
+fn oscillator_error(directory: &Path, fmu: &Path) -> String {
+    run_err(directory, &oscillator_toml(fmu, "gauss-seidel", 10, ""))
 }
 
 fn assert_close(actual: f64, expected: f64, what: &str) {
@@ -178,10 +173,7 @@ fn a_broken_zip_names_the_file() {
     let directory = tempfile::tempdir().unwrap();
     let fmu = directory.path().join("broken.fmu");
     std::fs::write(&fmu, b"PK\x03\x04 this is not really a zip archive").unwrap();
-    let stderr = run_err(
-        directory.path(),
-        &oscillator_toml(&fmu, "gauss-seidel", 10, ""),
-    );
+    let stderr = oscillator_error(directory.path(), &fmu);
     assert!(
         stderr.contains(&format!(
             "{}: not a readable FMU (zip) archive",
@@ -195,10 +187,7 @@ fn a_broken_zip_names_the_file() {
 fn a_missing_file_names_the_file() {
     let directory = tempfile::tempdir().unwrap();
     let fmu = directory.path().join("nowhere.fmu");
-    let stderr = run_err(
-        directory.path(),
-        &oscillator_toml(&fmu, "gauss-seidel", 10, ""),
-    );
+    let stderr = oscillator_error(directory.path(), &fmu);
     assert!(
         stderr.contains(&fmu.display().to_string()) && stderr.contains("No such file"),
         "{stderr}"
@@ -210,10 +199,7 @@ fn a_missing_attribute_in_the_model_description_is_named() {
     let directory = tempfile::tempdir().unwrap();
     let xml = FIXTURE_XML.replacen(r#" valueReference="3""#, "", 1);
     let fmu = fixture_fmu(directory.path(), "integrator", &xml, &[]);
-    let stderr = run_err(
-        directory.path(),
-        &oscillator_toml(&fmu, "gauss-seidel", 10, ""),
-    );
+    let stderr = oscillator_error(directory.path(), &fmu);
     assert!(
         stderr.contains(&fmu.display().to_string()) && stderr.contains("valueReference"),
         "{stderr}"
@@ -225,10 +211,7 @@ fn malformed_xml_is_reported_with_the_file() {
     let directory = tempfile::tempdir().unwrap();
     let xml = FIXTURE_XML.replacen("</ModelVariables>", "", 1);
     let fmu = fixture_fmu(directory.path(), "integrator", &xml, &[]);
-    let stderr = run_err(
-        directory.path(),
-        &oscillator_toml(&fmu, "gauss-seidel", 10, ""),
-    );
+    let stderr = oscillator_error(directory.path(), &fmu);
     assert!(
         stderr.contains(&format!("{}: modelDescription.xml", fmu.display())),
         "{stderr}"
@@ -240,10 +223,7 @@ fn a_wrong_guid_is_refused_by_the_fmu() {
     let directory = tempfile::tempdir().unwrap();
     let xml = FIXTURE_XML.replacen("{aquafmu-test-integrator}", "{someone-else}", 1);
     let fmu = fixture_fmu(directory.path(), "integrator", &xml, &[]);
-    let stderr = run_err(
-        directory.path(),
-        &oscillator_toml(&fmu, "gauss-seidel", 10, ""),
-    );
+    let stderr = oscillator_error(directory.path(), &fmu);
     assert!(
         stderr.contains(
             "fmi2Instantiate returned NULL for GUID {someone-else}: wrong GUID {someone-else}"
@@ -261,10 +241,7 @@ fn a_missing_fmi_function_is_named() {
         FIXTURE_XML,
         &["-DOMIT_DIRECTIONAL_DERIVATIVE"],
     );
-    let stderr = run_err(
-        directory.path(),
-        &oscillator_toml(&fmu, "gauss-seidel", 10, ""),
-    );
+    let stderr = oscillator_error(directory.path(), &fmu);
     assert!(
         stderr.contains("does not export fmi2GetDirectionalDerivative"),
         "{stderr}"
