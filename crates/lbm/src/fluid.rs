@@ -47,6 +47,7 @@ use rayon::prelude::*;
 
 use crate::collision::{collide, Collision, KernelParams, Lanes};
 use crate::lattice::{opposite, C, Q, W};
+use crate::pages::HugePageBuffer;
 use crate::{Divergence, LbmError, Real, Units};
 
 /// Below this many values a link or periodic-copy pass runs on the calling thread.
@@ -227,8 +228,8 @@ impl<R: Real> SpongeProfile<R> {
 pub struct Fluid<R: Real> {
     config: FluidConfig,
     grid: Grid,
-    /// The populations, padded, layout of the module docs.
-    f: Vec<R>,
+    /// The populations, padded, layout of the module docs, on 2 MiB pages where granted.
+    f: HugePageBuffer<R>,
     /// Force density field (lattice units), layout `((z · 3 + c) · ny + y) · nx + x`.
     force: Vec<R>,
     /// Rows `(z · ny + y)` whose force field may be non-zero.
@@ -414,7 +415,7 @@ impl<R: Real> Fluid<R> {
         let mut fluid = Self {
             grid: Grid::new(config.size),
             sponge,
-            f: vec![R::ZERO; padded],
+            f: HugePageBuffer::zeroed(padded),
             force: vec![R::ZERO; cells * 3],
             force_rows: vec![false; ny * nz],
             solid: Vec::new(),
@@ -616,6 +617,7 @@ impl<R: Real> Fluid<R> {
             config,
             ..
         } = self;
+        let f = &mut f[..];
         let odd_next = *steps % 2 == 1;
         periodic_copies(f, *grid, &config.faces, odd_next);
         let pass = if odd_next { pre } else { post };
@@ -810,6 +812,7 @@ impl<R: Real> Fluid<R> {
         let [nx, ny, _] = self.config.size;
         let limit = self.config.mach_limit;
         let odd = self.steps % 2 == 1;
+        let f = &self.f[..];
         for y in 0..ny {
             for x in 0..nx {
                 if self.is_solid([x, y, z]) {
@@ -822,7 +825,7 @@ impl<R: Real> Fluid<R> {
                     } else {
                         self.grid.at(opposite(q), here)
                     };
-                    self.f[at].to_f64()
+                    f[at].to_f64()
                 });
                 let (rho, j) = raw_moments(&g);
                 let mach = (j.iter().map(|c| c * c).sum::<f64>()).sqrt() / rho * 3f64.sqrt();
@@ -865,13 +868,14 @@ impl<R: Real> Fluid<R> {
     pub(crate) fn pulled(&self, cell: [usize; 3]) -> [f64; Q] {
         let here = signed(cell);
         let odd_next = self.steps % 2 == 1;
+        let f = &self.f[..];
         core::array::from_fn(|q| {
             let at = if odd_next {
                 self.grid.at(opposite(q), shifted(here, q, -1))
             } else {
                 self.grid.at(q, here)
             };
-            self.f[at].to_f64()
+            f[at].to_f64()
         })
     }
 

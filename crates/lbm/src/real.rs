@@ -14,7 +14,7 @@ use pulp::Simd;
 /// The `simd_*` items are the kernel's explicit SIMD: a register of this type for the
 /// instruction set `S` of [`pulp`], and the few operations the collision needs on it.
 pub trait Real:
-    Copy
+    bytemuck::Pod
     + Send
     + Sync
     + Default
