@@ -98,6 +98,9 @@ struct OurCase {
     mlups: f64,
     roofline_mlups: f64,
     bare_copy_mlups: f64,
+    /// Share of our lattice's resident memory on 2 MiB pages (absent in older records).
+    #[serde(default)]
+    lattice_huge_page_share: Option<f64>,
 }
 
 /// The comparison for one precision and thread count.
@@ -144,6 +147,9 @@ struct Record {
     peer_steps: usize,
     peer_reps: usize,
     stream_triad_gbs_by_threads: Vec<(usize, f64)>,
+    /// Share of the triad arrays' resident memory on 2 MiB pages (absent in older records).
+    #[serde(default)]
+    stream_triad_huge_page_share_by_threads: Vec<(usize, Option<f64>)>,
     load: Vec<LoadMark>,
     /// Derived from `peer` and `ours` (recomputed when records are read, so that every
     /// record, old ones too, is compared the same way).
@@ -231,6 +237,10 @@ pub fn run(args: &[String]) -> Result<()> {
             .cloned()
             .context("bench JSON without stream_triad_gbs_by_threads")?,
     )?;
+    let stream_triad_huge_page_share_by_threads = bench
+        .get("stream_triad_huge_page_share_by_threads")
+        .cloned()
+        .map_or(Ok(Vec::new()), serde_json::from_value)?;
     let record = Record {
         comparison: compare(&peer_runs, &ours)?,
         date_utc,
@@ -242,6 +252,7 @@ pub fn run(args: &[String]) -> Result<()> {
         peer_steps: PEER_STEPS,
         peer_reps: PEER_REPS,
         stream_triad_gbs_by_threads,
+        stream_triad_huge_page_share_by_threads,
         load,
         peer: peer_runs,
         ours,
@@ -428,6 +439,9 @@ fn our_cases(bench: &serde_json::Value, cells: usize) -> Result<Vec<OurCase>> {
             mlups: number(case, "mlups")?,
             roofline_mlups: number(case, "roofline_mlups")?,
             bare_copy_mlups: number(case, "bare_copy_mlups")?,
+            lattice_huge_page_share: case
+                .get("lattice_huge_page_share")
+                .and_then(serde_json::Value::as_f64),
         });
     }
     Ok(ours)
@@ -557,7 +571,20 @@ fn render(records: &[Record]) -> String {
     let triad: Vec<String> = latest
         .stream_triad_gbs_by_threads
         .iter()
-        .map(|(t, b)| format!("{b:.1} GB/s ({t} thread{})", if *t == 1 { "" } else { "s" }))
+        .map(|(t, b)| {
+            let huge = latest
+                .stream_triad_huge_page_share_by_threads
+                .iter()
+                .find(|(n, _)| n == t)
+                .and_then(|(_, share)| *share)
+                .map_or_else(String::new, |s| {
+                    format!(", arrays {:.0} % on 2 MiB pages", 100.0 * s)
+                });
+            format!(
+                "{b:.1} GB/s ({t} thread{}{huge})",
+                if *t == 1 { "" } else { "s" }
+            )
+        })
         .collect();
     let load: Vec<String> = latest
         .load
@@ -675,6 +702,7 @@ fn render(records: &[Record]) -> String {
             "MLUPS",
             "bare copy MLUPS",
             "roofline MLUPS",
+            "lattice on 2 MiB pages",
         ],
         latest.ours.iter().map(|o| {
             vec![
@@ -683,6 +711,8 @@ fn render(records: &[Record]) -> String {
                 format!("{:.1}", o.mlups),
                 format!("{:.1}", o.bare_copy_mlups),
                 format!("{:.1}", o.roofline_mlups),
+                o.lattice_huge_page_share
+                    .map_or_else(|| "not recorded".into(), |s| format!("{:.0} %", 100.0 * s)),
             ]
         }),
     );
@@ -812,6 +842,7 @@ mod tests {
             mlups: 120.0,
             roofline_mlups: 160.0,
             bare_copy_mlups: 100.0,
+            lattice_huge_page_share: Some(1.0),
         }];
         let c = &compare(&peer, &ours).unwrap()[0];
         assert_eq!(
