@@ -354,6 +354,7 @@ struct StepCtx<'a, R: Real> {
     has_body: bool,
     params: KernelParams<R>,
     sponge: &'a SpongeProfile<R>,
+    faces: &'a Faces,
 }
 
 impl<R: Real> Fluid<R> {
@@ -503,7 +504,7 @@ impl<R: Real> Fluid<R> {
             Vec::new()
         };
         self.classify();
-        self.apply_links();
+        self.apply_links(true);
     }
 
     /// Whether a cell is solid.
@@ -604,8 +605,9 @@ impl<R: Real> Fluid<R> {
     }
 
     /// Writes every link's value where the next step reads it (see the module docs): the
-    /// values are gathered in parallel (reads only), then scattered plane by plane.
-    fn apply_links(&mut self) {
+    /// values are gathered in parallel (reads only), then scattered plane by plane. The
+    /// periodic rows are copied here too unless a sweep has just done them (`rows` false).
+    fn apply_links(&mut self, rows: bool) {
         let Self {
             f,
             pre,
@@ -619,7 +621,7 @@ impl<R: Real> Fluid<R> {
         } = self;
         let f = &mut f[..];
         let odd_next = *steps % 2 == 1;
-        periodic_copies(f, *grid, &config.faces, odd_next);
+        periodic_copies(f, *grid, &config.faces, odd_next, rows);
         let pass = if odd_next { pre } else { post };
         let value = |read: &[R], k: usize| {
             let mut x = read[pass.src[k] as usize];
@@ -681,7 +683,7 @@ impl<R: Real> Fluid<R> {
             }
         }
         self.diverged = None;
-        self.apply_links();
+        self.apply_links(true);
     }
 
     /// Adds a lattice force density to one cell for the next step (used by the immersed boundary).
@@ -743,7 +745,7 @@ impl<R: Real> Fluid<R> {
             return Err(err);
         }
         self.steps += 1;
-        self.apply_links();
+        self.apply_links(false);
         self.clear_force();
         Ok(())
     }
@@ -754,7 +756,7 @@ impl<R: Real> Fluid<R> {
     pub fn free_streaming_step(&mut self) {
         self.sweep::<false, false, true>();
         self.steps += 1;
-        self.apply_links();
+        self.apply_links(false);
     }
 
     /// Runs the kernel over every fluid cell in the current parity; returns the first plane
@@ -773,6 +775,7 @@ impl<R: Real> Fluid<R> {
             has_body: self.body.iter().any(|b| *b != R::ZERO),
             params: KernelParams::new(&self.config.collision, self.tau, self.config.mach_limit),
             sponge: &self.sponge,
+            faces: &self.config.faces,
         };
         let ctx = &ctx;
         let arch = pulp::Arch::new();
@@ -962,7 +965,7 @@ impl<R: Real> Fluid<R> {
         self.f.copy_from_slice(populations);
         self.steps = steps;
         self.diverged = None;
-        self.apply_links();
+        self.apply_links(true);
         self.clear_force();
         Ok(())
     }
@@ -987,38 +990,22 @@ impl<R: Real> Fluid<R> {
         self.config.faces[face] = Boundary::Velocity(velocity);
         self.inlet[face] = lattice;
         self.update_wall_terms();
-        self.apply_links();
+        self.apply_links(true);
         Ok(())
     }
 }
 
 /// The periodic part of the link pass (see [`Fluid::apply_links`]): whole slot-planes (z),
 /// rows (y) and row ends (x) copied into the halo after an even step and back out of it after
-/// an odd one. Values that reach a halo row or plane through a second face, a wall or a
-/// solid cell are wrong here and overwritten by the links, which run afterwards.
-fn periodic_copies<R: Real>(f: &mut [R], grid: Grid, faces: &Faces, odd_next: bool) {
-    let [nx, ny, nz] = grid.size.map(|n| n as i64);
-    // (destination, source) coordinate along the axis for direction component c of length n:
-    // after an even step the halo takes the wrapped cells' values, after an odd step the
-    // wrapped cells take the halo's
-    let pair = |c: i64, n: i64| {
-        let dst = if odd_next {
-            if c > 0 {
-                -1
-            } else {
-                n
-            }
-        } else if c > 0 {
-            0
-        } else {
-            n - 1
-        };
-        (dst, dst + c * n)
-    };
+/// an odd one; the rows and row ends only when the sweep has not done them already (`rows`).
+/// Values that reach a halo row or plane through a second face, a wall or a solid cell are
+/// wrong here and overwritten by the links, which run afterwards.
+fn periodic_copies<R: Real>(f: &mut [R], grid: Grid, faces: &Faces, odd_next: bool, rows: bool) {
+    let nz = grid.size[2] as i64;
     let slot_of = |q: usize| if odd_next { opposite(q) } else { q };
     if faces[4] == Boundary::Periodic {
         for q in (1..Q).filter(|&q| C[q][2] != 0) {
-            let (dst, src) = pair(i64::from(C[q][2]), nz);
+            let (dst, src) = periodic_pair(i64::from(C[q][2]), nz, odd_next);
             let from = grid.at(slot_of(q), [-1, -1, src]);
             f.copy_within(
                 from..from + grid.slot_plane(),
@@ -1026,47 +1013,64 @@ fn periodic_copies<R: Real>(f: &mut [R], grid: Grid, faces: &Faces, odd_next: bo
             );
         }
     }
-    let (y_periodic, x_periodic) = (
-        faces[2] == Boundary::Periodic,
-        faces[0] == Boundary::Periodic,
-    );
-    if !(y_periodic || x_periodic) {
+    if !rows || !(faces[0] == Boundary::Periodic || faces[2] == Boundary::Periodic) {
         return;
     }
-    // rows and row ends stay within a padded plane: one task per interior plane
-    let copy_rows = |chunk: &mut [R]| {
-        // index within the plane of slot q, row y, column x (domain coordinates)
-        let at = |q: usize, y: i64, x: i64| {
-            (q * grid.py + (y + 1) as usize) * grid.px + (x + 1) as usize
-        };
-        for q in 1..Q {
-            let [cx, cy, _] = C[q].map(i64::from);
-            let slot = slot_of(q);
-            if cy != 0 && y_periodic {
-                let (dst, src) = pair(cy, ny);
-                let from = at(slot, src, -1);
-                chunk.copy_within(from..from + grid.px, at(slot, dst, -1));
-            }
-            if cx != 0 && x_periodic {
-                let (dst, src) = pair(cx, nx);
-                for y in 0..ny {
-                    chunk[at(slot, y, dst)] = chunk[at(slot, y, src)];
-                }
-            }
+    // rows and row ends stay within a slot-plane: one task per interior plane
+    let copy_rows = |plane: &mut [R]| {
+        for (slot, values) in plane.chunks_exact_mut(grid.slot_plane()).enumerate() {
+            periodic_rows(values, grid, faces, slot_of(slot), odd_next);
         }
     };
+    let [nx, ny, _] = grid.size;
     let plane = Q * grid.slot_plane();
-    if (nz * (ny + nx)) as usize * Q < PARALLEL_MIN {
+    if grid.size[2] * (ny + nx) * Q < PARALLEL_MIN {
         f.chunks_mut(plane)
             .skip(1)
-            .take(nz as usize)
+            .take(grid.size[2])
             .for_each(copy_rows);
     } else {
         f.par_chunks_mut(plane)
             .skip(1)
-            .take(nz as usize)
+            .take(grid.size[2])
             .for_each(copy_rows);
     }
+}
+
+/// The periodic rows (y) and row ends (x) of one slot-plane `values` that holds population
+/// `q` (see [`periodic_copies`]); the sweep runs it on its own slot-planes while they are
+/// still in cache.
+#[inline(always)]
+fn periodic_rows<R: Real>(values: &mut [R], grid: Grid, faces: &Faces, q: usize, odd_next: bool) {
+    let [nx, ny, _] = grid.size.map(|n| n as i64);
+    let [cx, cy, _] = C[q].map(i64::from);
+    // index within the slot-plane of row y, column x (domain coordinates)
+    let at = |y: i64, x: i64| (y + 1) as usize * grid.px + (x + 1) as usize;
+    if cy != 0 && faces[2] == Boundary::Periodic {
+        let (dst, src) = periodic_pair(cy, ny, odd_next);
+        let from = at(src, -1);
+        values.copy_within(from..from + grid.px, at(dst, -1));
+    }
+    if cx != 0 && faces[0] == Boundary::Periodic {
+        let (dst, src) = periodic_pair(cx, nx, odd_next);
+        for y in 0..ny {
+            values[at(y, dst)] = values[at(y, src)];
+        }
+    }
+}
+
+/// (destination, source) coordinate along an axis of `n` cells of a periodic copy for a
+/// direction component `c`: after an even step the halo takes the wrapped cells' values,
+/// after an odd step the wrapped cells take the halo's.
+#[inline(always)]
+fn periodic_pair(c: i64, n: i64, odd_next: bool) -> (i64, i64) {
+    let dst = match (odd_next, c > 0) {
+        (true, true) => -1,
+        (true, false) => n,
+        (false, true) => 0,
+        (false, false) => n - 1,
+    };
+    (dst, dst + c * n)
 }
 
 fn raw_moments(g: &[f64; Q]) -> (f64, [f64; 3]) {
@@ -1176,6 +1180,13 @@ impl<R: Real, const TRT: bool, const LES: bool, const COPY: bool> pulp::WithSimd
                 } else {
                     span.run::<TRT, LES, false, false>(&mut slots)
                 };
+            }
+        }
+        // the periodic rows of the slot-planes just written, while they are in cache (slot q
+        // now holds the outgoing q̄)
+        if !bad {
+            for (q, values) in slots.iter_mut().enumerate() {
+                periodic_rows(values, ctx.grid, ctx.faces, opposite(q), !odd);
             }
         }
         bad
