@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use aquafmu_controller::model::{ControllerModel, DAMPING_TABLE_FILE};
 use aquafmu_controller::variables::{model_info, vr};
-use fmi2::model::{FmuModel, InstantiateContext, RecordingLog, VariableKind};
+use fmi2::model::{BaseType, FmuModel, InstantiateContext, RecordingLog};
 use nalgebra::Vector2;
 use robot::damping::DampingTable;
 use robot::surrogate::{Plant, PlantConfig};
@@ -46,23 +46,11 @@ fn every_variable_is_implemented_and_starts_at_its_start_value() {
     let info = model_info();
     info.validate().unwrap();
     let c = controller();
-    for v in &info.variables {
-        match &v.kind {
-            VariableKind::Real { start, .. } => {
-                let value = c.get_real(v.value_reference).unwrap();
-                if let Some(start) = start {
-                    assert_eq!(value, *start, "{}", v.name);
-                }
-            }
-            VariableKind::Integer { start, .. } => {
-                let value = c.get_integer(v.value_reference).unwrap();
-                if let Some(start) = start {
-                    assert_eq!(value, *start, "{}", v.name);
-                }
-            }
-            other => panic!("{}: unexpected kind {other:?}", v.name),
-        }
-    }
+    info.check_start_values(&c).unwrap();
+    assert!(info
+        .variables
+        .iter()
+        .all(|v| matches!(v.base_type(), BaseType::Real | BaseType::Integer)));
     assert_eq!(c.get_integer(vr::QP_STATUS).unwrap(), -1);
     // Still-water surge coefficients (Eq. 37) before the first sample.
     assert_eq!(c.get_real(vr::DAMPING_A).unwrap(), -0.0307);

@@ -55,22 +55,11 @@ fn every_variable_is_implemented_and_starts_at_its_start_value() {
     let info = model_info();
     info.validate().unwrap();
     let model = plant();
+    info.check_start_values(&model).unwrap();
     for variable in &info.variables {
-        let r = variable.value_reference;
-        match (&variable.kind, variable.base_type()) {
-            (VariableKind::Real { start, .. }, BaseType::Real) => {
-                let value = model
-                    .get_real(r)
-                    .unwrap_or_else(|e| panic!("{}: {e}", variable.name));
-                assert!(value.is_finite());
-                if let Some(start) = start {
-                    assert_eq!(value, *start, "{}", variable.name);
-                }
-            }
-            (VariableKind::Integer { start, .. }, BaseType::Integer) => {
-                let value = model.get_integer(r).unwrap();
-                assert_eq!(Some(value), *start, "{}", variable.name);
-            }
+        match variable.base_type() {
+            BaseType::Real => {}
+            BaseType::Integer => assert!(variable.kind.has_start(), "{}", variable.name),
             _ => panic!("{} has an unexpected type", variable.name),
         }
     }

@@ -484,6 +484,21 @@ impl Variable {
     }
 }
 
+/// `Err` naming `variable` when `value` is not its declared `start`.
+fn check_start<T: PartialEq + fmt::Display>(
+    variable: &Variable,
+    value: T,
+    start: Option<&T>,
+) -> Result<(), ModelError> {
+    match start {
+        Some(start) if *start != value => Err(ModelError::Failed(format!(
+            "{}: {value} is not its start value {start}",
+            variable.name
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// SI base-unit exponents of a unit (the `<BaseUnit>` element).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BaseUnit {
@@ -677,6 +692,48 @@ impl ModelInfo {
     /// The variable with this name.
     pub fn variable(&self, name: &str) -> Option<&Variable> {
         self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// Checks a freshly instantiated `model` against this table, as an FMU's tests do: every
+    /// variable answers its getter (a Real one with a finite value) and equals its start value
+    /// where one is declared. The first disagreement names the variable.
+    pub fn check_start_values(&self, model: &dyn FmuModel) -> Result<(), ModelError> {
+        for variable in &self.variables {
+            let vr = variable.value_reference;
+            let named =
+                |error: ModelError| ModelError::Failed(format!("{}: {error}", variable.name));
+            match &variable.kind {
+                VariableKind::Real { start, .. } => {
+                    let value = model.get_real(vr).map_err(named)?;
+                    if !value.is_finite() {
+                        return Err(named(ModelError::Failed(format!("{value} is not finite"))));
+                    }
+                    check_start(variable, value, start.as_ref())?;
+                }
+                VariableKind::Integer { start, .. } => {
+                    check_start(
+                        variable,
+                        model.get_integer(vr).map_err(named)?,
+                        start.as_ref(),
+                    )?;
+                }
+                VariableKind::Boolean { start } => {
+                    check_start(
+                        variable,
+                        model.get_boolean(vr).map_err(named)?,
+                        start.as_ref(),
+                    )?;
+                }
+                VariableKind::String { start } => {
+                    check_start(
+                        variable,
+                        model.get_string(vr).map_err(named)?,
+                        start.as_ref(),
+                    )?;
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The deterministic GUID: a hash of the generated modelDescription.xml (without the GUID),

@@ -209,6 +209,29 @@ fn speed(instance: &mut Instance) -> f64 {
 }
 
 #[test]
+fn check_start_values_names_the_variable_a_model_disagrees_on() {
+    let info = DragFmu::model_info();
+    let context = InstantiateContext {
+        instance_name: "drag".into(),
+        resources: None,
+        logging_on: false,
+    };
+    let mut model = DragFmu::instantiate(&context).unwrap();
+    info.check_start_values(model.as_ref()).unwrap();
+    model.set_real(VR_MASS, 3.0).unwrap();
+    let error = info.check_start_values(model.as_ref()).unwrap_err();
+    assert_eq!(error.to_string(), "mass: 3 is not its start value 2");
+    model.set_real(VR_MASS, 2.0).unwrap();
+    model.set_integer(VR_SEED, 7).unwrap();
+    let error = info.check_start_values(model.as_ref()).unwrap_err();
+    assert_eq!(error.to_string(), "seed: 7 is not its start value 1");
+    model.set_integer(VR_SEED, 1).unwrap();
+    model.set_real(VR_FORCE, f64::INFINITY).unwrap();
+    let error = info.check_start_values(model.as_ref()).unwrap_err();
+    assert_eq!(error.to_string(), "force: inf is not finite");
+}
+
+#[test]
 fn a_full_run_reaches_the_analytic_speed() {
     let (mut instance, _) = initialised();
     assert_eq!(instance.set_real(&[VR_FORCE], &[8.0]), Status::Ok);
