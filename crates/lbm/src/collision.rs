@@ -309,15 +309,12 @@ pub(crate) fn collide<R: Real, S: Simd, const TRT: bool, const LES: bool, const 
         uy - uz,
     ];
     // geq_{2p+1} = sym_p + asym_p, geq_{2p+2} = sym_p - asym_p
-    let base = (rho * u2).mul_add(f[0].constant(R::of(-1.5)), rho_dev);
+    let base = (rho * u2).mul_add(one.constant(R::of(-1.5)), rho_dev);
     let rho45 = rho * R::of(4.5);
-    let rho3 = rho * three;
     let sym: [Lanes<R, S>; 9] = core::array::from_fn(|p| {
         let w = R::of(PAIR_W[p]);
-        (rho45 * w * cu[p]).mul_add(cu[p], base * w)
+        ((rho45 * w) * cu[p]).mul_add(cu[p], base * w)
     });
-    let asym: [Lanes<R, S>; 9] = core::array::from_fn(|p| rho3 * R::of(PAIR_W[p]) * cu[p]);
-    let geq0 = base * w0;
 
     let (omega_plus, omega_minus) = if LES {
         let s: [Lanes<R, S>; 9] = core::array::from_fn(|p| sum[p] - (sym[p] + sym[p]));
@@ -345,13 +342,22 @@ pub(crate) fn collide<R: Real, S: Simd, const TRT: bool, const LES: bool, const 
         (one.constant(k.omega_plus), one.constant(k.omega_minus))
     };
 
-    // out = f - ω⁺ (f⁺ - f⁺eq) - ω⁻ (f⁻ - f⁻eq) (+ the source terms)
-    let mut out0 = (geq0 - f[0]).mul_add(omega_plus, f[0]);
-    // -ω/2: the relaxation of the pair sums and differences
-    let (neg_half_plus, neg_half_minus) = (omega_plus * -half, omega_minus * -half);
+    // With a = (Σ + Δ)/2, b = (Σ - Δ)/2 for the pair sum Σ and difference Δ:
+    // a* = a - ω⁺ (Σ/2 - sym) - ω⁻ (Δ/2 - asym) (+ sources) = P + M and b* = P - M with
+    // P = (1 - ω⁺)/2 Σ + ω⁺ sym and M = (1 - ω⁻)/2 Δ + ω⁻ asym.
+    let (keep_plus, keep_minus) = ((one - omega_plus) * half, (one - omega_minus) * half);
+    // ω⁻ asym_p = 3 ω⁻ ρ w_p c_p·u
+    let rho3_minus = rho * omega_minus * three;
+    let mut out0 = (base * w0 - f[0]).mul_add(omega_plus, f[0]);
+    let mut pair = |p: usize, sym_term: Lanes<R, S>, asym_term: Lanes<R, S>| {
+        let plus = sum[p].mul_add(keep_plus, sym_term);
+        let minus = d[p].mul_add(keep_minus, asym_term);
+        f[2 * p + 1] = plus + minus;
+        f[2 * p + 2] = plus - minus;
+    };
     if FORCED {
-        let src_plus = one + neg_half_plus;
-        let src_minus = one + neg_half_minus;
+        let src_plus = one - omega_plus * half;
+        let src_minus = one - omega_minus * half;
         let uf = ux.mul_add(fx, uy.mul_add(fy, uz * fz));
         out0 = out0 - src_plus * uf * (three * w0);
         let cf = [
@@ -369,20 +375,14 @@ pub(crate) fn collide<R: Real, S: Simd, const TRT: bool, const LES: bool, const 
             let w = R::of(PAIR_W[p]);
             let s_sym = (cu[p] * cf[p] * R::of(9.0) - uf * three) * w;
             let s_asym = cf[p] * (three * w);
-            // minus the relaxation of the symmetric and antisymmetric parts, plus the source
-            let dp = sum[p].mul_add(neg_half_plus, omega_plus * sym[p]) + src_plus * s_sym;
-            let dm = d[p].mul_add(neg_half_minus, omega_minus * asym[p]) + src_minus * s_asym;
-            let (a, b) = (f[2 * p + 1], f[2 * p + 2]);
-            f[2 * p + 1] = a + dp + dm;
-            f[2 * p + 2] = b + dp - dm;
+            let sym_term = omega_plus.mul_add(sym[p], src_plus * s_sym);
+            let asym_term = (rho3_minus * w).mul_add(cu[p], src_minus * s_asym);
+            pair(p, sym_term, asym_term);
         }
     } else {
         for p in 0..9 {
-            let dp = sum[p].mul_add(neg_half_plus, omega_plus * sym[p]);
-            let dm = d[p].mul_add(neg_half_minus, omega_minus * asym[p]);
-            let (a, b) = (f[2 * p + 1], f[2 * p + 2]);
-            f[2 * p + 1] = a + dp + dm;
-            f[2 * p + 2] = b + dp - dm;
+            let w = R::of(PAIR_W[p]);
+            pair(p, omega_plus * sym[p], (rho3_minus * w) * cu[p]);
         }
     }
     f[0] = out0;
