@@ -484,17 +484,18 @@ impl Variable {
     }
 }
 
-/// `Err` naming `variable` when `value` is not its declared `start`.
+/// `Err` naming `variable` when its getter failed or `value` is not its declared `start`.
 fn check_start<T: PartialEq + fmt::Display>(
     variable: &Variable,
-    value: T,
+    value: Result<T, ModelError>,
     start: Option<&T>,
 ) -> Result<(), ModelError> {
+    let named = |reason: String| ModelError::Failed(format!("{}: {reason}", variable.name));
+    let value = value.map_err(|error| named(error.to_string()))?;
     match start {
-        Some(start) if *start != value => Err(ModelError::Failed(format!(
-            "{}: {value} is not its start value {start}",
-            variable.name
-        ))),
+        Some(start) if *start != value => {
+            Err(named(format!("{value} is not its start value {start}")))
+        }
         _ => Ok(()),
     }
 }
@@ -700,36 +701,25 @@ impl ModelInfo {
     pub fn check_start_values(&self, model: &dyn FmuModel) -> Result<(), ModelError> {
         for variable in &self.variables {
             let vr = variable.value_reference;
-            let named =
-                |error: ModelError| ModelError::Failed(format!("{}: {error}", variable.name));
             match &variable.kind {
                 VariableKind::Real { start, .. } => {
-                    let value = model.get_real(vr).map_err(named)?;
-                    if !value.is_finite() {
-                        return Err(named(ModelError::Failed(format!("{value} is not finite"))));
-                    }
+                    let value = model.get_real(vr).and_then(|value| {
+                        if value.is_finite() {
+                            Ok(value)
+                        } else {
+                            Err(ModelError::Failed(format!("{value} is not finite")))
+                        }
+                    });
                     check_start(variable, value, start.as_ref())?;
                 }
                 VariableKind::Integer { start, .. } => {
-                    check_start(
-                        variable,
-                        model.get_integer(vr).map_err(named)?,
-                        start.as_ref(),
-                    )?;
+                    check_start(variable, model.get_integer(vr), start.as_ref())?;
                 }
                 VariableKind::Boolean { start } => {
-                    check_start(
-                        variable,
-                        model.get_boolean(vr).map_err(named)?,
-                        start.as_ref(),
-                    )?;
+                    check_start(variable, model.get_boolean(vr), start.as_ref())?;
                 }
                 VariableKind::String { start } => {
-                    check_start(
-                        variable,
-                        model.get_string(vr).map_err(named)?,
-                        start.as_ref(),
-                    )?;
+                    check_start(variable, model.get_string(vr), start.as_ref())?;
                 }
             }
         }
