@@ -154,29 +154,144 @@ pub struct Load {
     pub torque: [f64; 3],
 }
 
-/// Marks a cell with no node in [`ImmersedBoundary`]'s slot map.
-const NO_SLOT: usize = usize::MAX;
-
-/// One Eulerian node in the support of the markers.
+/// Peskin kernel of one marker: the first node of its 4×4×4 support (raw lattice
+/// coordinates) and the 1-D weights along each axis (the 3-D weight is their product).
 #[derive(Debug, Clone, Copy)]
-struct Node {
-    cell: [usize; 3],
-    rho: f64,
-    velocity: [f64; 3],
-    force: [f64; 3],
+struct Kernel {
+    base: [i64; 3],
+    weights: [[f64; 4]; 3],
 }
 
-/// The direct-forcing immersed boundary; holds scratch space reused from step to step.
+/// Density and unforced velocity `u*` interpolated at a marker, SI.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Sample {
+    /// Density [kg/m³].
+    pub density: f64,
+    /// Unforced velocity `u* = (Σ c f + F/2)/ρ` [m/s].
+    pub velocity: [f64; 3],
+}
+
+/// What the interpolation sums per node, as one 8-lane vector (one wide multiply-add per
+/// support node): lattice `ρ`, `u*` (corrected between forcing passes), then SI density and
+/// `u*`. Zero at nodes that do not exist, so that every support node can be summed without
+/// a branch: a sum that starts at +0 is unchanged, bit for bit, by +0 or -0 terms.
+type NodeState = [f64; 8];
+
+/// The box of lattice nodes that holds the markers' supports (a closed body's supports fill
+/// most of their bounding box): node states are gathered into it once per step and
+/// addressed by arithmetic instead of a map from cells to nodes.
+#[derive(Debug, Clone, Copy, Default)]
+struct Layout {
+    /// Raw lattice coordinate of the first node per axis (0 on a wrapped axis).
+    lo: [i64; 3],
+    /// Nodes per axis.
+    extent: [usize; 3],
+    /// Axes that are periodic and as long as the lattice: indexed by the wrapped cell
+    /// coordinate, so that every cell is one node even where the supports wrap onto
+    /// themselves.
+    wrapped: [bool; 3],
+}
+
+impl Layout {
+    /// The box around raw coordinates `lo..=hi` on a lattice of `size` cells.
+    fn new(lo: [i64; 3], hi: [i64; 3], size: [usize; 3], faces: &[Boundary; 6]) -> Self {
+        let mut layout = Self::default();
+        for a in 0..3 {
+            let span = hi[a] - lo[a] + 1;
+            layout.wrapped[a] = faces[2 * a] == Boundary::Periodic && span >= size[a] as i64;
+            (layout.lo[a], layout.extent[a]) = if layout.wrapped[a] {
+                (0, size[a])
+            } else {
+                (lo[a], span.max(0) as usize)
+            };
+        }
+        layout
+    }
+
+    fn nodes(&self) -> usize {
+        self.extent.iter().product()
+    }
+
+    /// Raw lattice coordinates of node `id`.
+    fn raw(&self, id: usize) -> [i64; 3] {
+        let [ex, ey, _] = self.extent;
+        let local = [id % ex, (id / ex) % ey, id / (ex * ey)];
+        core::array::from_fn(|a| self.lo[a] + local[a] as i64)
+    }
+
+    /// `(node index, weight)` of the 64 nodes of a kernel's support, zero weights included,
+    /// in the order z, y, x (the summation order of the interpolation and the spreading).
+    fn support(&self, kernel: &Kernel) -> impl Iterator<Item = (usize, f64)> {
+        let [ex, ey, _] = self.extent;
+        let offsets: [[usize; 4]; 3] = core::array::from_fn(|a| {
+            core::array::from_fn(|j| {
+                let raw = kernel.base[a] + j as i64;
+                let local = if self.wrapped[a] {
+                    raw.rem_euclid(self.extent[a] as i64)
+                } else {
+                    raw - self.lo[a]
+                };
+                local as usize
+            })
+        });
+        let w = kernel.weights;
+        (0..64).map(move |i| {
+            let (z, y, x) = (i / 16, (i / 4) % 4, i % 4);
+            let id = (offsets[2][z] * ey + offsets[1][y]) * ex + offsets[0][x];
+            (id, w[0][x] * w[1][y] * w[2][z])
+        })
+    }
+}
+
+/// The support box: per node the lattice cell (`None` outside a non-periodic face or in a
+/// solid: no node), whether a marker reaches it with a non-zero weight (only those nodes are
+/// gathered and get a force), its state and the force spread to it (lattice units).
+#[derive(Debug, Clone, Default)]
+struct Patch {
+    layout: Layout,
+    cells: Vec<Option<[usize; 3]>>,
+    reached: Vec<bool>,
+    states: Vec<NodeState>,
+    force: Vec<[f64; 3]>,
+}
+
+impl Patch {
+    /// The 8-lane interpolation ([`NodeState`]) at a kernel.
+    fn interpolate(&self, kernel: &Kernel) -> NodeState {
+        let mut sum = [0.0; 8];
+        for (id, w) in self.layout.support(kernel) {
+            let state = &self.states[id];
+            for (s, v) in sum.iter_mut().zip(state) {
+                *s += w * v;
+            }
+        }
+        sum
+    }
+}
+
+/// The direct-forcing immersed boundary; holds scratch space reused from step to step, so a
+/// step allocates nothing once the vectors have grown.
+///
+/// A step is [`Self::gather`] (the fluid state of the markers' supports, gathered once, and
+/// its interpolation at the markers) then [`Self::force`] (the forcing passes and the
+/// spreading, on those same nodes); [`Self::apply`] does both. A coupling that needs the
+/// interpolated fluid before it sets the marker velocities (an implicit rigid body) reads
+/// [`Self::samples`] in between. The results are bit-identical to gathering per stencil
+/// entry: the same values summed in the same order.
 #[derive(Debug, Clone)]
 pub struct ImmersedBoundary {
     iterations: usize,
     gain: f64,
-    /// Node slot of each lattice cell (`NO_SLOT` outside the supports): a dense map, reset
-    /// after each use through the node list, instead of hashing every stencil entry.
-    slots: Vec<usize>,
-    nodes: Vec<Node>,
-    /// Per marker: 64 (node slot, weight) pairs.
-    stencil: Vec<(usize, f64)>,
+    kernels: Vec<Kernel>,
+    patch: Patch,
+    /// Lattice `(ρ, u*)` interpolated at each marker (for the current forcing pass).
+    interpolated: Vec<(f64, [f64; 3])>,
+    samples: Vec<Sample>,
+    /// The lattice step and the marker positions of the last gather (`None` once a
+    /// [`Self::force`] used it), so that a force on other markers or another step is refused.
+    gathered_step: Option<u64>,
+    gathered_positions: Vec<[f64; 3]>,
+    delta: Vec<[f64; 3]>,
     marker_force: Vec<[f64; 3]>,
 }
 
@@ -192,19 +307,15 @@ impl ImmersedBoundary {
         Ok(Self {
             iterations,
             gain,
-            slots: Vec::new(),
-            nodes: Vec::new(),
-            stencil: Vec::new(),
+            kernels: Vec::new(),
+            patch: Patch::default(),
+            interpolated: Vec::new(),
+            samples: Vec::new(),
+            gathered_step: None,
+            gathered_positions: Vec::new(),
+            delta: Vec::new(),
             marker_force: Vec::new(),
         })
-    }
-
-    /// Resets the slot map entries of the current nodes.
-    fn clear_slots(&mut self, size: [usize; 3]) {
-        for node in &self.nodes {
-            let [x, y, z] = node.cell;
-            self.slots[(z * size[1] + y) * size[0] + x] = NO_SLOT;
-        }
     }
 
     /// Force density [N/m³] of each marker from the last [`Self::apply`].
@@ -217,141 +328,197 @@ impl ImmersedBoundary {
             .collect()
     }
 
+    /// Density and unforced velocity at each marker from the last [`Self::gather`].
+    pub fn samples(&self) -> &[Sample] {
+        &self.samples
+    }
+
     /// Computes the forcing for the next fluid step (see the module docs), adds it to the
-    /// fluid's force field and returns the load on the body about `centre` [m].
+    /// fluid's force field and returns the load on the body about `centre` [m]:
+    /// [`Self::gather`] then [`Self::force`].
     pub fn apply<R: Real>(
         &mut self,
         fluid: &mut Fluid<R>,
         markers: &Markers,
         centre: [f64; 3],
     ) -> Result<Load, LbmError> {
+        self.gather(fluid, markers)?;
+        self.force(fluid, markers, centre)
+    }
+
+    /// Step 1 of the module docs: the markers' kernels, the fluid state of their supports
+    /// (density and `u*` with the body force and the force already in the field) and its
+    /// interpolation at the markers ([`Self::samples`]).
+    pub fn gather<R: Real>(&mut self, fluid: &Fluid<R>, markers: &Markers) -> Result<(), LbmError> {
         markers.validate()?;
+        self.gathered_step = None;
         let units = *fluid.units();
         let size = fluid.size();
         let faces = fluid.config().faces;
-        let body = fluid.body_lattice();
-        let cells = size.iter().product();
-        if self.slots.len() != cells {
-            self.slots = vec![NO_SLOT; cells];
-        }
-        self.nodes.clear();
-        self.stencil.clear();
-        self.marker_force.clear();
 
-        // 1. supports and node states
+        self.kernels.clear();
+        let (mut lo, mut hi) = ([0; 3], [-1; 3]);
         for (k, x) in markers.positions.iter().enumerate() {
             let xl = x.map(|c| c / units.dx);
             let base = xl.map(|c| c.floor() as i64 - 1);
-            let mut weights = [[0.0; 4]; 3];
+            let weights = core::array::from_fn(|a| {
+                core::array::from_fn(|j| peskin4((base[a] + j as i64) as f64 - xl[a]))
+            });
             for a in 0..3 {
-                for (j, w) in weights[a].iter_mut().enumerate() {
-                    *w = peskin4((base[a] + j as i64) as f64 - xl[a]);
-                }
+                (lo[a], hi[a]) = if k == 0 {
+                    (base[a], base[a] + 3)
+                } else {
+                    (lo[a].min(base[a]), hi[a].max(base[a] + 3))
+                };
             }
-            let mut inside = false;
-            for (dz, wz) in weights[2].iter().enumerate() {
-                for (dy, wy) in weights[1].iter().enumerate() {
-                    for (dx, wx) in weights[0].iter().enumerate() {
-                        let w = wx * wy * wz;
-                        let raw = [
-                            base[0] + dx as i64,
-                            base[1] + dy as i64,
-                            base[2] + dz as i64,
-                        ];
-                        let Some(cell) = resolve(raw, size, &faces) else {
-                            continue;
-                        };
-                        if w == 0.0 || fluid.is_solid(cell) {
-                            continue;
-                        }
-                        inside = true;
-                        let id = (cell[2] * size[1] + cell[1]) * size[0] + cell[0];
-                        let next = self.nodes.len();
-                        if self.slots[id] == NO_SLOT {
-                            self.slots[id] = next;
-                            let (rho, j) = fluid.lattice_moments(cell);
-                            let f = fluid.force_lattice(cell);
-                            let velocity =
-                                core::array::from_fn(|a| (j[a] + 0.5 * (body[a] + f[a])) / rho);
-                            self.nodes.push(Node {
-                                cell,
-                                rho,
-                                velocity,
-                                force: [0.0; 3],
-                            });
-                        }
-                        self.stencil.push((self.slots[id], w));
-                    }
-                }
-            }
-            if !inside {
-                self.clear_slots(size);
-                return Err(LbmError::InvalidParameter(format!(
-                    "marker {k} at {x:?} m has no fluid node in its kernel support"
-                )));
-            }
-            self.stencil.push((usize::MAX, 0.0)); // end of this marker's stencil
+            self.kernels.push(Kernel { base, weights });
         }
 
-        self.clear_slots(size);
-
-        // 2-3. (multi-)direct forcing, Jacobi sweeps
-        let n = markers.len();
-        self.marker_force.resize(n, [0.0; 3]);
-        let dv: Vec<f64> = markers
-            .areas
-            .iter()
-            .map(|a| a / (units.dx * units.dx))
-            .collect();
-        let target: Vec<[f64; 3]> = markers
-            .velocities
-            .iter()
-            .map(|u| u.map(|c| units.velocity_to_lattice(c)))
-            .collect();
-        let mut delta = vec![[0.0; 3]; n];
-        for _ in 0..self.iterations {
-            let mut cursor = 0;
-            for k in 0..n {
-                let (mut u, mut rho) = ([0.0; 3], 0.0);
-                while self.stencil[cursor].0 != usize::MAX {
-                    let (slot, w) = self.stencil[cursor];
-                    let node = &self.nodes[slot];
-                    rho += w * node.rho;
-                    for a in 0..3 {
-                        u[a] += w * node.velocity[a];
-                    }
-                    cursor += 1;
+        // the box's nodes, and those the markers reach
+        let patch = &mut self.patch;
+        patch.layout = Layout::new(lo, hi, size, &faces);
+        let nodes = patch.layout.nodes();
+        patch.cells.clear();
+        patch.cells.extend((0..nodes).map(|id| {
+            resolve(patch.layout.raw(id), size, &faces).filter(|&cell| !fluid.is_solid(cell))
+        }));
+        patch.reached.clear();
+        patch.reached.resize(nodes, false);
+        for (k, kernel) in self.kernels.iter().enumerate() {
+            let mut existing = false;
+            for (id, w) in patch.layout.support(kernel) {
+                if w != 0.0 && patch.cells[id].is_some() {
+                    patch.reached[id] = true;
+                    existing = true;
                 }
-                cursor += 1;
-                delta[k] = core::array::from_fn(|a| self.gain * rho * (target[k][a] - u[a]));
             }
-            let mut cursor = 0;
-            for k in 0..n {
-                while self.stencil[cursor].0 != usize::MAX {
-                    let (slot, w) = self.stencil[cursor];
-                    let node = &mut self.nodes[slot];
-                    for a in 0..3 {
-                        let f = w * delta[k][a] * dv[k];
-                        node.force[a] += f;
-                        node.velocity[a] += 0.5 * f / node.rho;
-                    }
-                    cursor += 1;
+            if !existing {
+                return Err(LbmError::InvalidParameter(format!(
+                    "marker {k} at {:?} m has no fluid node in its kernel support",
+                    markers.positions[k]
+                )));
+            }
+        }
+
+        // their states
+        let body = fluid.body_lattice();
+        patch.states.clear();
+        patch.states.resize(nodes, [0.0; 8]);
+        for ((state, cell), &reached) in patch
+            .states
+            .iter_mut()
+            .zip(&patch.cells)
+            .zip(&patch.reached)
+        {
+            let (Some(cell), true) = (cell, reached) else {
+                continue;
+            };
+            let (rho, j) = fluid.lattice_moments(*cell);
+            let f = fluid.force_lattice(*cell);
+            let u: [f64; 3] = core::array::from_fn(|a| (j[a] + 0.5 * (body[a] + f[a])) / rho);
+            let u_si = u.map(|v| units.velocity_to_si(v));
+            *state = [
+                rho,
+                u[0],
+                u[1],
+                u[2],
+                rho * units.density,
+                u_si[0],
+                u_si[1],
+                u_si[2],
+            ];
+        }
+
+        // and their interpolation at the markers
+        self.interpolated.clear();
+        self.samples.clear();
+        for kernel in &self.kernels {
+            let s = patch.interpolate(kernel);
+            self.interpolated.push((s[0], [s[1], s[2], s[3]]));
+            self.samples.push(Sample {
+                density: s[4],
+                velocity: [s[5], s[6], s[7]],
+            });
+        }
+        self.gathered_positions.clone_from(&markers.positions);
+        self.gathered_step = Some(fluid.steps());
+        Ok(())
+    }
+
+    /// Steps 2-4 of the module docs from the last [`Self::gather`] of the same markers on the
+    /// same lattice step (their velocities may have changed since): the forcing passes, the
+    /// force added to the fluid's force field, and the load on the body about `centre` [m].
+    pub fn force<R: Real>(
+        &mut self,
+        fluid: &mut Fluid<R>,
+        markers: &Markers,
+        centre: [f64; 3],
+    ) -> Result<Load, LbmError> {
+        if self.gathered_step.take() != Some(fluid.steps())
+            || self.gathered_positions != markers.positions
+        {
+            return Err(LbmError::InvalidParameter(
+                "immersed boundary: force() needs a gather() of the same markers on the same lattice step"
+                    .into(),
+            ));
+        }
+        markers.validate()?;
+        let units = *fluid.units();
+        let n = markers.len();
+        let dx2 = units.dx * units.dx;
+        self.marker_force.clear();
+        self.marker_force.resize(n, [0.0; 3]);
+        self.delta.resize(n, [0.0; 3]);
+        let patch = &mut self.patch;
+        patch.force.clear();
+        patch.force.resize(patch.states.len(), [0.0; 3]);
+
+        // 2-3. (multi-)direct forcing, Jacobi sweeps; the first on the gathered interpolation
+        for pass in 0..self.iterations {
+            if pass > 0 {
+                for (kernel, lattice) in self.kernels.iter().zip(&mut self.interpolated) {
+                    let s = patch.interpolate(kernel);
+                    *lattice = (s[0], [s[1], s[2], s[3]]);
                 }
-                cursor += 1;
+            }
+            for (k, delta) in self.delta.iter_mut().enumerate() {
+                let (rho, u) = self.interpolated[k];
+                let target = markers.velocities[k].map(|c| units.velocity_to_lattice(c));
+                *delta = core::array::from_fn(|a| self.gain * rho * (target[a] - u[a]));
+            }
+            // spread in marker order: a fixed summation order per node (zero weights and
+            // absent nodes add zeros or nothing that is used)
+            let correct = pass + 1 < self.iterations;
+            for (k, kernel) in self.kernels.iter().enumerate() {
+                let (delta, dv) = (self.delta[k], markers.areas[k] / dx2);
+                for (id, w) in patch.layout.support(kernel) {
+                    let f: [f64; 3] = core::array::from_fn(|a| w * delta[a] * dv);
+                    for a in 0..3 {
+                        patch.force[id][a] += f[a];
+                    }
+                    if correct && patch.reached[id] {
+                        let state = &mut patch.states[id];
+                        for a in 0..3 {
+                            state[1 + a] += 0.5 * f[a] / state[0];
+                        }
+                    }
+                }
                 for a in 0..3 {
-                    self.marker_force[k][a] += delta[k][a];
+                    self.marker_force[k][a] += delta[a];
                 }
             }
         }
 
         // 4. hand the force to the fluid, reduce the load
-        for node in &self.nodes {
-            fluid.add_force_lattice(node.cell, node.force);
+        for ((cell, &reached), force) in patch.cells.iter().zip(&patch.reached).zip(&patch.force) {
+            if let (Some(cell), true) = (cell, reached) {
+                fluid.add_force_lattice(*cell, *force);
+            }
         }
         let centre_l = centre.map(|c| c / units.dx);
         let (mut force, mut torque) = ([0.0; 3], [0.0; 3]);
         for k in 0..n {
-            let f = self.marker_force[k].map(|c| -c * dv[k]);
+            let f = self.marker_force[k].map(|c| -c * (markers.areas[k] / dx2));
             let r: [f64; 3] =
                 core::array::from_fn(|a| markers.positions[k][a] / units.dx - centre_l[a]);
             for a in 0..3 {
@@ -388,6 +555,82 @@ pub fn resolve(raw: [i64; 3], size: [usize; 3], faces: &[Boundary; 6]) -> Option
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{Collision, FluidConfig, PhysicalParams, Units};
+
+    /// A periodic box of water (Δx = 1 cm) moving uniformly with `u` [m/s].
+    fn uniform_box(u: [f64; 3]) -> Fluid<f64> {
+        let units = Units::new(PhysicalParams {
+            viscosity: 1e-3,
+            density: 1000.0,
+            dx: 0.01,
+            max_velocity: 0.2,
+            max_lattice_velocity: 0.05,
+        })
+        .unwrap();
+        let mut fluid = Fluid::new(FluidConfig {
+            size: [12, 10, 8],
+            units,
+            collision: Collision::BGK,
+            faces: [Boundary::Periodic; 6],
+            body_force: [0.0; 3],
+            mach_limit: 0.5,
+        })
+        .unwrap();
+        fluid.initialise(|_| u);
+        fluid
+    }
+
+    /// By the kernel's partition of unity every marker samples the stream's own density and
+    /// velocity, also a marker whose support wraps across every periodic face and a body whose
+    /// supports wrap onto themselves along z (8 cells, the sphere's supports span 9).
+    #[test]
+    fn samples_of_a_uniform_stream_are_the_stream() {
+        let u = [0.1, -0.05, 0.02];
+        let fluid = uniform_box(u);
+        let mut markers = Markers::sphere([0.06, 0.05, 0.04], 0.03, 0.01);
+        markers.positions.push([0.001, 0.097, 0.079]);
+        markers.velocities.push([0.0; 3]);
+        markers.areas.push(1e-4);
+        let mut ib = ImmersedBoundary::new(1, 2.0).unwrap();
+        ib.gather(&fluid, &markers).unwrap();
+        assert_eq!(ib.samples().len(), markers.len());
+        for s in ib.samples() {
+            assert!((s.density - 1000.0).abs() < 1e-9, "{s:?}");
+            for a in 0..3 {
+                assert!((s.velocity[a] - u[a]).abs() < 1e-12, "{s:?}");
+            }
+        }
+    }
+
+    /// `force` works from the gather of the same markers on the same lattice step only, once.
+    #[test]
+    fn force_needs_the_gather_of_the_same_markers_and_step() {
+        let mut fluid = uniform_box([0.05, 0.0, 0.0]);
+        let mut markers = Markers::sphere([0.06, 0.05, 0.04], 0.02, 0.01);
+        let mut ib = ImmersedBoundary::new(1, 2.0).unwrap();
+        assert!(ib.force(&mut fluid, &markers, [0.0; 3]).is_err());
+        ib.gather(&fluid, &markers).unwrap();
+        markers.set_rigid_velocity([0.06, 0.05, 0.04], [0.01, 0.0, 0.0], [0.0; 3]);
+        let load = ib.force(&mut fluid, &markers, [0.06, 0.05, 0.04]).unwrap();
+        // the stream pushes the slower body downstream
+        assert!(load.force[0] > 0.0, "{load:?}");
+        assert!(
+            ib.force(&mut fluid, &markers, [0.0; 3]).is_err(),
+            "used twice"
+        );
+        ib.gather(&fluid, &markers).unwrap();
+        fluid.step().unwrap();
+        assert!(
+            ib.force(&mut fluid, &markers, [0.0; 3]).is_err(),
+            "stale step"
+        );
+        ib.gather(&fluid, &markers).unwrap();
+        markers.positions[0][0] += 1e-3;
+        assert!(
+            ib.force(&mut fluid, &markers, [0.0; 3]).is_err(),
+            "moved markers"
+        );
+    }
 
     #[test]
     fn peskin_kernel_partition_of_unity_and_first_moment() {

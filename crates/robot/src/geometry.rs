@@ -85,8 +85,23 @@ pub struct Surface {
 #[derive(Clone, Debug, PartialEq)]
 enum Shape {
     Sphere(f64),
-    Union(Vec<Part>),
+    /// Convex parts, each with a ball that contains it.
+    Union {
+        parts: Vec<Part>,
+        balls: Vec<Ball>,
+    },
 }
+
+/// A ball `(centre, radius)` containing a part. A part's signed distance is at least the
+/// distance to its ball, `|p - c| - R`, everywhere: outside, the part lies within R of c;
+/// inside, the largest ball about p in the part lies in the containing ball. (The dome's
+/// `max(|x| - r, -z)` is at least `|x| - r` term by term.)
+type Ball = ([f64; 3], f64);
+
+/// Slack on the bounding-ball test of [`Surface::signed_distance_below`], m: far above the
+/// rounding of the distances at the robot's size (1e-17 m), so that the test never skips a
+/// part it needs.
+const BALL_SLACK: f64 = 1e-9;
 
 impl Surface {
     /// A sphere of `radius` about the origin, markers about `spacing` apart (exact volume).
@@ -121,7 +136,14 @@ impl Surface {
             }
         }
         let (volume, yaw_moment) = integrate_volume(&parts, dims);
-        Self::finish(points, areas, volume, yaw_moment, Shape::Union(parts))
+        let balls = parts.iter().map(Part::bounding_ball).collect();
+        Self::finish(
+            points,
+            areas,
+            volume,
+            yaw_moment,
+            Shape::Union { parts, balls },
+        )
     }
 
     fn finish(
@@ -155,9 +177,30 @@ impl Surface {
         let p = rotate_z(p, -self.turn);
         match &self.shape {
             Shape::Sphere(r) => norm(p) - r,
-            Shape::Union(parts) => parts
+            Shape::Union { parts, .. } => parts
                 .iter()
                 .map(|q| q.signed_distance(p))
+                .fold(f64::INFINITY, f64::min),
+        }
+    }
+
+    /// [`Self::signed_distance`] where that is below `limit` [m], bit for bit; elsewhere some
+    /// value ≥ `limit`. Skips the parts whose bounding ball is `limit` or farther away (they
+    /// cannot be the nearest below `limit`), so a query near the body costs one or two parts
+    /// instead of all nine.
+    pub fn signed_distance_below(&self, p: [f64; 3], limit: f64) -> f64 {
+        let p = rotate_z(p, -self.turn);
+        match &self.shape {
+            Shape::Sphere(r) => norm(p) - r,
+            Shape::Union { parts, balls } => parts
+                .iter()
+                .zip(balls)
+                .filter(|(_, (centre, radius))| {
+                    let reach = radius + limit + BALL_SLACK;
+                    let d = sub(p, *centre);
+                    reach > 0.0 && dot(d, d) < reach * reach
+                })
+                .map(|(q, _)| q.signed_distance(p))
                 .fold(f64::INFINITY, f64::min),
         }
     }
@@ -177,21 +220,26 @@ impl Surface {
         out
     }
 
-    /// Marker positions in a frame where the body origin is at `centre` with heading `psi`.
-    pub fn placed(&self, centre: [f64; 3], psi: f64) -> Vec<[f64; 3]> {
-        self.points
-            .iter()
-            .map(|p| {
-                let r = rotate_z(*p, psi);
-                [centre[0] + r[0], centre[1] + r[1], centre[2] + r[2]]
-            })
-            .collect()
+    /// Writes the marker positions in a frame where the body origin is at `centre` with
+    /// heading `psi` into `out` (its allocation reused).
+    pub fn place_into(&self, centre: [f64; 3], psi: f64, out: &mut Vec<[f64; 3]>) {
+        let turn = psi.sin_cos();
+        out.clear();
+        out.extend(self.points.iter().map(|p| {
+            let r = rotate_z_by(*p, turn);
+            [centre[0] + r[0], centre[1] + r[1], centre[2] + r[2]]
+        }));
     }
 }
 
 /// `p` turned by `angle` about the z axis.
 pub fn rotate_z(p: [f64; 3], angle: f64) -> [f64; 3] {
-    let (s, c) = angle.sin_cos();
+    rotate_z_by(p, angle.sin_cos())
+}
+
+/// `p` turned about the z axis by the angle whose `(sin, cos)` is given (one `sin_cos` for
+/// many points).
+pub fn rotate_z_by(p: [f64; 3], (s, c): (f64, f64)) -> [f64; 3] {
     [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]]
 }
 
@@ -274,6 +322,17 @@ impl Part {
                 let radial = norm(sub(sub(x, a), axis.map(|c| c * t / len)));
                 let d = [radial - r, (t - 0.5 * len).abs() - 0.5 * len];
                 d[0].max(0.0).hypot(d[1].max(0.0)) + d[0].max(d[1]).min(0.0)
+            }
+        }
+    }
+
+    /// A ball that contains the part (see [`Ball`]).
+    fn bounding_ball(&self) -> Ball {
+        match *self {
+            Part::Dome { r } => ([0.0; 3], r),
+            Part::Cylinder { a, b, r } => {
+                let centre = core::array::from_fn(|k| 0.5 * (a[k] + b[k]));
+                (centre, (0.5 * norm(sub(b, a))).hypot(r))
             }
         }
     }
@@ -484,6 +543,32 @@ mod tests {
         );
         assert!((s.vertical_extent[0] + 0.1).abs() < 1e-3);
         assert!((s.vertical_extent[1] - 0.15).abs() < 1e-3);
+    }
+
+    /// The bounded distance is the exact one, bit for bit, below its limit and at least the
+    /// limit elsewhere, on a grid through and around the (turned) robot.
+    #[test]
+    fn the_bounded_distance_is_exact_below_its_limit() {
+        let s = Surface::robot(&RobotDimensions::default(), 0.05).rotated(0.3);
+        let mut exact = 0;
+        for limit in [0.025, 0.05] {
+            for i in -15..=15 {
+                for j in -15..=15 {
+                    for k in -7..=9 {
+                        let p = [i, j, k].map(|n| f64::from(n) * 0.0173);
+                        let (d, bounded) =
+                            (s.signed_distance(p), s.signed_distance_below(p, limit));
+                        if d < limit {
+                            assert_eq!(bounded.to_bits(), d.to_bits(), "{p:?}");
+                            exact += 1;
+                        } else {
+                            assert!(bounded >= limit, "{p:?}: {bounded} below {limit}");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(exact > 1000, "{exact}");
     }
 
     #[test]

@@ -29,8 +29,9 @@
 //!   `F_k = g_k (U_k(q) - u*_k)` with `g_k = α ρ_k A_k Δx/Δt` and `u*_k, ρ_k` the unforced
 //!   velocity and density interpolated with Peskin's kernel, so `F_IB(q) = A - K q` with
 //!   `K = Σ g_k B_kᵀ B_k`, `A = Σ g_k B_kᵀ u*_k`, `B_k` the 2×3 map from `q` to the marker's
-//!   horizontal velocity. This module interpolates `u*_k` itself (the same kernel and node
-//!   rules as the solver) and treats `F_IB` implicitly;
+//!   horizontal velocity. The solver's gather (`lbm::ImmersedBoundary::gather`, the fluid
+//!   at the markers' supports, read once per step) gives `u*_k` and `ρ_k` before the marker
+//!   velocities are set, and its forcing then uses the same nodes; `F_IB` is implicit;
 //! - `P_V` is summed from the lattice itself (smoothed volume fraction, see
 //!   [`RigidBody::enclosed_momentum`]) and its change is used lagged, as the centred
 //!   difference over the last two steps.
@@ -67,7 +68,6 @@
 //! diffuse interface drags a shell of about one Δx of exterior fluid with the body: a sphere
 //! of D = 6 Δx accelerates as if its added mass were several times the potential-flow `ρV/2`.
 
-use lbm::ibm::peskin4;
 use lbm::{Fluid, ImmersedBoundary, Markers, Real};
 use nalgebra::{Matrix3, Vector3};
 
@@ -124,9 +124,12 @@ pub struct StepLoads {
 /// crate keeps no clock): see [`RigidBody::step_observed`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
-    /// Marker placement and sampling, the enclosed-fluid sum and the implicit body solve.
+    /// Marker placement and the immersed boundary's gather: the fluid at the markers' kernel
+    /// supports and its interpolation at the markers (`lbm::ImmersedBoundary::gather`).
+    Gather,
+    /// The body's linear response, the enclosed-fluid sum and the implicit body solve.
     Coupling,
-    /// The direct forcing (`lbm::ImmersedBoundary::apply`).
+    /// The direct forcing and spreading (`lbm::ImmersedBoundary::force`).
     Forcing,
     /// The lattice's stream-collide step.
     Fluid,
@@ -141,10 +144,6 @@ pub struct RigidBody {
     inertia: Inertia,
     ib: ImmersedBoundary,
     markers: Markers,
-    /// Interpolated `(ρ [kg/m³], u* [m/s])` per marker.
-    sampled: Vec<(f64, [f64; 3])>,
-    /// Node moments of the markers' support, by position in its bounding box (scratch).
-    node_cache: Vec<Option<(f64, [f64; 3])>>,
     /// The nodes that may lie inside the body, and the pose they were found at.
     candidates: Candidates,
 }
@@ -184,8 +183,6 @@ impl RigidBody {
             surface,
             inertia,
             ib: ImmersedBoundary::new(1, FORCING_GAIN)?,
-            sampled: Vec::with_capacity(n),
-            node_cache: Vec::new(),
             candidates: Candidates::default(),
         })
     }
@@ -206,7 +203,8 @@ impl RigidBody {
     }
 
     fn place(&mut self, state: &BodyState) {
-        self.markers.positions = self.surface.placed(state.position, state.heading);
+        self.surface
+            .place_into(state.position, state.heading, &mut self.markers.positions);
     }
 
     fn set_marker_velocities(&mut self, state: &BodyState, q: [f64; 3]) {
@@ -260,11 +258,12 @@ impl RigidBody {
         thrust: [f64; 3],
         enter: &mut impl FnMut(Phase),
     ) -> Result<StepLoads, RobotError> {
-        enter(Phase::Coupling);
+        enter(Phase::Gather);
         let units = *fluid.units();
         let dt = units.dt;
         self.place(state);
-        self.sample(fluid);
+        self.ib.gather(fluid, &self.markers)?;
+        enter(Phase::Coupling);
         let (k, a) = self.linear_response(state, units.dx, dt);
         self.refresh_candidates(units.dx, fluid.size(), state);
         let enclosed =
@@ -289,7 +288,7 @@ impl RigidBody {
         let q: [f64; 3] = q_new.into();
         self.set_marker_velocities(state, q);
         enter(Phase::Forcing);
-        let load = self.ib.apply(fluid, &self.markers, state.position)?;
+        let load = self.ib.force(fluid, &self.markers, state.position)?;
         enter(Phase::Fluid);
         fluid.step()?;
         enter(Phase::Body);
@@ -355,18 +354,30 @@ impl RigidBody {
             }
         }
         let limit = (0.5 + CANDIDATE_MARGIN) * dx;
-        let nodes: Vec<[usize; 3]> = self
-            .node_box(dx, size, state)
-            .filter(|&node| self.body_distance(node, dx, state) < limit)
-            .collect();
+        let turn = (-state.heading).sin_cos();
+        let mut nodes = core::mem::take(&mut self.candidates.nodes);
+        nodes.clear();
+        nodes.extend(
+            self.node_box(dx, size, state)
+                .filter(|&node| self.body_distance(node, dx, state, turn, limit) < limit),
+        );
         self.candidates = Candidates {
             pose: Some((state.position, state.heading)),
             nodes,
         };
     }
 
-    /// Signed distance from node `(x, y, z)` to the body at `state`, m.
-    fn body_distance(&self, [x, y, z]: [usize; 3], dx: f64, state: &BodyState) -> f64 {
+    /// Signed distance from node `(x, y, z)` to the body at `state`, m, where it is below
+    /// `limit` (elsewhere a value ≥ `limit`, see [`Surface::signed_distance_below`]); `turn`
+    /// is `(sin, cos)` of `-ψ`.
+    fn body_distance(
+        &self,
+        [x, y, z]: [usize; 3],
+        dx: f64,
+        state: &BodyState,
+        turn: (f64, f64),
+        limit: f64,
+    ) -> f64 {
         let c = state.position;
         let r = [
             x as f64 * dx - c[0],
@@ -374,7 +385,7 @@ impl RigidBody {
             z as f64 * dx - c[2],
         ];
         self.surface
-            .signed_distance(crate::geometry::rotate_z(r, -state.heading))
+            .signed_distance_below(crate::geometry::rotate_z_by(r, turn), limit)
     }
 
     /// [`Self::enclosed_momentum`] over the given nodes (all those with `φ > 0` among them).
@@ -387,10 +398,13 @@ impl RigidBody {
         let dx = fluid.units().dx;
         let rho = fluid.units().density;
         let c = state.position;
+        let turn = (-state.heading).sin_cos();
         let (mut weight, mut spin_weight) = (0.0, 0.0);
         let mut total = [0.0; 3];
         for node in nodes {
-            let phi = (0.5 - self.body_distance(node, dx, state) / dx).clamp(0.0, 1.0);
+            // φ = 0 from d = Δx/2 on: the distance is needed only below that
+            let d = self.body_distance(node, dx, state, turn, 0.5 * dx);
+            let phi = (0.5 - d / dx).clamp(0.0, 1.0);
             if phi == 0.0 {
                 continue;
             }
@@ -417,19 +431,19 @@ impl RigidBody {
         ]
     }
 
-    /// The IB reaction `A - K q` the solver would return for the markers moving with `q`
-    /// (after [`Self::step`]'s sampling; for tests).
+    /// The IB reaction `A - K q` the solver would return for the markers at `state` moving
+    /// with `q` (for tests).
     pub fn predicted_reaction<R: Real>(
         &mut self,
         fluid: &Fluid<R>,
         state: &BodyState,
         q: [f64; 3],
-    ) -> [f64; 3] {
+    ) -> Result<[f64; 3], RobotError> {
         let units = *fluid.units();
         self.place(state);
-        self.sample(fluid);
+        self.ib.gather(fluid, &self.markers)?;
         let (k, a) = self.linear_response(state, units.dx, units.dt);
-        (a - k * Vector3::from(q)).into()
+        Ok((a - k * Vector3::from(q)).into())
     }
 
     /// `(K, A)` of `F_IB(q) = A - K q` from the sampled markers.
@@ -437,13 +451,14 @@ impl RigidBody {
         let c = state.position;
         let mut k = Matrix3::zeros();
         let mut a = Vector3::zeros();
-        for ((x, area), (rho, u)) in self
+        for ((x, area), sample) in self
             .markers
             .positions
             .iter()
             .zip(&self.markers.areas)
-            .zip(&self.sampled)
+            .zip(self.ib.samples())
         {
+            let (rho, u) = (sample.density, sample.velocity);
             let g = FORCING_GAIN * rho * area * dx / dt;
             let (rx, ry) = (x[0] - c[0], x[1] - c[1]);
             // B = [[1, 0, -ry], [0, 1, rx]]
@@ -452,68 +467,6 @@ impl RigidBody {
             a += g * b.transpose() * nalgebra::Vector2::new(u[0], u[1]);
         }
         (k, a)
-    }
-
-    /// Interpolates density and unforced velocity at the markers exactly as the solver's
-    /// immersed boundary does (Peskin 4-point kernel, periodic wrap, nodes outside dropped).
-    fn sample<R: Real>(&mut self, fluid: &Fluid<R>) {
-        let units = fluid.units();
-        let size = fluid.size();
-        let faces = fluid.config().faces;
-        // the supports' bounding box in raw lattice coordinates: node moments are cached by
-        // position in it (each support node is shared by many markers)
-        let (lo, hi) =
-            self.markers
-                .positions
-                .iter()
-                .fold(([i64::MAX; 3], [i64::MIN; 3]), |(lo, hi), x| {
-                    let base = x.map(|c| (c / units.dx).floor() as i64 - 1);
-                    (
-                        core::array::from_fn(|a| lo[a].min(base[a])),
-                        core::array::from_fn(|a| hi[a].max(base[a] + 3)),
-                    )
-                });
-        let extent: [usize; 3] = core::array::from_fn(|a| (hi[a] - lo[a] + 1).max(0) as usize);
-        self.node_cache.clear();
-        self.node_cache.resize(extent.iter().product(), None);
-        self.sampled.clear();
-        for x in &self.markers.positions {
-            let xl = x.map(|c| c / units.dx);
-            let base = xl.map(|c| c.floor() as i64 - 1);
-            let w: [[f64; 4]; 3] = core::array::from_fn(|a| {
-                core::array::from_fn(|j| peskin4((base[a] + j as i64) as f64 - xl[a]))
-            });
-            let (mut rho, mut u) = (0.0, [0.0; 3]);
-            for (dz, wz) in w[2].iter().enumerate() {
-                for (dy, wy) in w[1].iter().enumerate() {
-                    for (dx, wx) in w[0].iter().enumerate() {
-                        let weight = wx * wy * wz;
-                        let raw = [
-                            base[0] + dx as i64,
-                            base[1] + dy as i64,
-                            base[2] + dz as i64,
-                        ];
-                        let Some(cell) = lbm::ibm::resolve(raw, size, &faces) else {
-                            continue;
-                        };
-                        if weight == 0.0 || fluid.is_solid(cell) {
-                            continue;
-                        }
-                        let local: [usize; 3] = core::array::from_fn(|a| (raw[a] - lo[a]) as usize);
-                        let id = (local[2] * extent[1] + local[1]) * extent[0] + local[0];
-                        let (r, v) = *self.node_cache[id].get_or_insert_with(|| {
-                            let m = fluid.moments(cell);
-                            (m.density, m.velocity)
-                        });
-                        rho += weight * r;
-                        for i in 0..3 {
-                            u[i] += weight * v[i];
-                        }
-                    }
-                }
-            }
-            self.sampled.push((rho, u));
-        }
     }
 }
 
@@ -572,7 +525,7 @@ mod tests {
                 .unwrap();
         }
         let q = [0.05, 0.02, 0.3];
-        let predicted = body.predicted_reaction(&fluid, &state, q);
+        let predicted = body.predicted_reaction(&fluid, &state, q).unwrap();
         let held = BodyState {
             velocity: q,
             ..state

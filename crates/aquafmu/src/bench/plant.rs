@@ -7,9 +7,11 @@
 //! simulated seconds per wall second (the total, and the median over the communication steps,
 //! which neighbours on the shared machine disturb less). The phases are timed inside the real
 //! plant step ([`LbmPlant::advance_observed`] announces them, this clock times them): the
-//! immersed boundary — the coupling (marker sampling, enclosed-fluid sum, implicit body solve)
-//! and the direct forcing (`lbm::ImmersedBoundary::apply`) — the lattice step, and the rest
-//! (body update, bookkeeping, measurement).
+//! immersed boundary — the gather (the fluid at the markers' kernel supports, gathered once
+//! and interpolated at the markers, `lbm::ImmersedBoundary::gather`), the coupling (the
+//! body's linear response, enclosed-fluid sum, implicit body solve) and the direct forcing
+//! (`lbm::ImmersedBoundary::force`) — the lattice step, and the rest (body update,
+//! bookkeeping, measurement), each also in µs per lattice step.
 //! Target: RTF ≥ 1 on 2 cores, ≥ 2 with an IB share ≤ 15 % (issue 7); the machine is shared,
 //! so the load average is reported.
 
@@ -33,11 +35,13 @@ struct Report {
     realtime_factor: f64,
     /// Simulated over wall seconds of the median communication step.
     realtime_factor_median: f64,
-    /// Share of the wall time in the immersed boundary (coupling and forcing).
+    /// Share of the wall time in the immersed boundary (gather, coupling and forcing).
     ib_share: f64,
-    /// Its coupling part (sampling, enclosed-fluid sum, body solve).
+    /// Its gather part (`lbm::ImmersedBoundary::gather`).
+    gather_share: f64,
+    /// Its coupling part (linear response, enclosed-fluid sum, body solve).
     coupling_share: f64,
-    /// Its forcing part (`lbm::ImmersedBoundary::apply`).
+    /// Its forcing part (`lbm::ImmersedBoundary::force`).
     forcing_share: f64,
     /// Share of the wall time in the lattice step.
     fluid_share: f64,
@@ -52,32 +56,59 @@ struct Report {
     /// Lattice updates per second of the lattice step alone.
     fluid_mlups: f64,
     ib_us_per_step: f64,
+    /// Wall time per lattice step of each phase, µs.
+    us_per_step: PhaseTimes,
     markers: usize,
     threads: usize,
     load_average: Option<f64>,
+}
+
+/// Wall time per lattice step of each [`Phase`], µs.
+#[derive(Serialize)]
+struct PhaseTimes {
+    gather: f64,
+    coupling: f64,
+    forcing: f64,
+    fluid: f64,
+    body: f64,
 }
 
 /// Accumulates wall time per [`Phase`] from the plant's phase announcements.
 #[derive(Default)]
 struct PhaseClock {
     current: Option<(Phase, Instant)>,
+    gather: Duration,
     coupling: Duration,
     forcing: Duration,
     fluid: Duration,
+    body: Duration,
 }
 
 impl PhaseClock {
     fn enter(&mut self, next: Option<Phase>) {
         let now = Instant::now();
         if let Some((phase, since)) = self.current {
-            match phase {
-                Phase::Coupling => self.coupling += now - since,
-                Phase::Forcing => self.forcing += now - since,
-                Phase::Fluid => self.fluid += now - since,
-                Phase::Body => {}
-            }
+            *match phase {
+                Phase::Gather => &mut self.gather,
+                Phase::Coupling => &mut self.coupling,
+                Phase::Forcing => &mut self.forcing,
+                Phase::Fluid => &mut self.fluid,
+                Phase::Body => &mut self.body,
+            } += now - since;
         }
         self.current = next.map(|p| (p, now));
+    }
+
+    /// The accumulated times per step of `steps` lattice steps, µs.
+    fn per_step(&self, steps: u64) -> PhaseTimes {
+        let us = |d: Duration| 1e6 * d.as_secs_f64() / steps as f64;
+        PhaseTimes {
+            gather: us(self.gather),
+            coupling: us(self.coupling),
+            forcing: us(self.forcing),
+            fluid: us(self.fluid),
+            body: us(self.body),
+        }
     }
 }
 
@@ -107,8 +138,12 @@ pub fn run(json: bool) -> anyhow::Result<()> {
     let median_step = step_walls[step_walls.len() / 2];
     let lattice_steps = plant.scalars().lattice_steps - steps_before;
     let simulated = TIMED_STEPS as f64 * STEP;
-    let (coupling, forcing) = (clock.coupling.as_secs_f64(), clock.forcing.as_secs_f64());
-    let ib = coupling + forcing;
+    let (gather, coupling, forcing) = (
+        clock.gather.as_secs_f64(),
+        clock.coupling.as_secs_f64(),
+        clock.forcing.as_secs_f64(),
+    );
+    let ib = gather + coupling + forcing;
     let fluid = clock.fluid.as_secs_f64();
     let updates = cells as f64 * lattice_steps as f64;
 
@@ -118,6 +153,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         realtime_factor: simulated / wall,
         realtime_factor_median: STEP / median_step,
         ib_share: ib / wall,
+        gather_share: gather / wall,
         coupling_share: coupling / wall,
         forcing_share: forcing / wall,
         fluid_share: fluid / wall,
@@ -130,6 +166,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         mlups: updates / wall / 1e6,
         fluid_mlups: updates / fluid / 1e6,
         ib_us_per_step: 1e6 * ib / lattice_steps as f64,
+        us_per_step: clock.per_step(lattice_steps),
         markers: plant.body().markers().len(),
         threads: rayon::current_num_threads(),
         load_average: super::load_average(),
@@ -156,14 +193,20 @@ pub fn run(json: bool) -> anyhow::Result<()> {
             report.lattice_steps
         );
         println!(
-            "immersed boundary {:.1} % ({:.0} us per step: coupling {:.1} %, forcing {:.1} %), lattice step {:.1} % ({:.1} MLUPS alone, {:.1} MLUPS for the plant)",
+            "immersed boundary {:.1} % ({:.0} us per step: gather {:.1} %, coupling {:.1} %, forcing {:.1} %), lattice step {:.1} % ({:.1} MLUPS alone, {:.1} MLUPS for the plant)",
             100.0 * report.ib_share,
             report.ib_us_per_step,
+            100.0 * report.gather_share,
             100.0 * report.coupling_share,
             100.0 * report.forcing_share,
             100.0 * report.fluid_share,
             report.fluid_mlups,
             report.mlups
+        );
+        let t = &report.us_per_step;
+        println!(
+            "per lattice step (us): gather {:.0}, coupling {:.0}, forcing {:.0}, lattice {:.0}, body and bookkeeping {:.0}",
+            t.gather, t.coupling, t.forcing, t.fluid, t.body
         );
         if let Some(load) = report.load_average {
             println!("load average {load:.2} (target RTF >= 1, issue 7: >= 2 and IB <= 15 %, on 2 idle cores)");
