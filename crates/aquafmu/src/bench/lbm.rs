@@ -50,14 +50,14 @@ pub struct Selection {
 }
 
 /// The lattice's storage type.
-#[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, clap::ValueEnum)]
 enum Precision {
     F32,
     F64,
 }
 
 /// The collision operators timed.
-#[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, clap::ValueEnum)]
 enum Operator {
     /// BGK (single relaxation time).
     Bgk,
@@ -380,4 +380,57 @@ fn measure<R: Real>(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        selection: Selection,
+    }
+
+    fn parse(args: &[&str]) -> Result<Selection, clap::Error> {
+        Cli::try_parse_from(std::iter::once("bench").chain(args.iter().copied()))
+            .map(|cli| cli.selection)
+    }
+
+    #[test]
+    fn no_filter_is_the_full_table() {
+        let all = parse(&[]).unwrap();
+        assert!(all.is_everything());
+        assert_eq!(all.cells(), [64, 128, 192]);
+        assert_eq!(all.threads(), [1, 2]);
+        assert_eq!(all.precisions(), [Precision::F32, Precision::F64]);
+        assert_eq!(all.operators(), [Operator::Bgk, Operator::Les]);
+    }
+
+    #[test]
+    fn filters_select_one_case_or_lists() {
+        let one = parse(&[
+            "--cells",
+            "128",
+            "--precision",
+            "f32",
+            "--threads",
+            "2",
+            "--operator",
+            "bgk",
+        ])
+        .unwrap();
+        assert!(!one.is_everything());
+        assert_eq!(one.cells(), [128]);
+        assert_eq!(one.threads(), [2]);
+        assert_eq!(one.precisions(), [Precision::F32]);
+        assert_eq!(one.operators(), [Operator::Bgk]);
+        let lists = parse(&["--cells", "64,96", "--operator", "les"]).unwrap();
+        assert_eq!(lists.cells(), [64, 96]);
+        assert_eq!(lists.threads(), [1, 2]);
+        assert_eq!(lists.operators(), [Operator::Les]);
+        assert!(parse(&["--threads", "0"]).is_err());
+        assert!(parse(&["--precision", "f16"]).is_err());
+    }
 }
