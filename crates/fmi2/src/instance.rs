@@ -631,15 +631,27 @@ impl Instance {
         Status::Ok
     }
 
-    /// The end of the typed setters, once every value passed the checks: one model call per
-    /// value reference.
-    fn apply_values<T: Copy>(
+    /// The body of the typed setters: the trace, the checks, the `refusal` (a message) of
+    /// any value the table forbids, and only then one model call per value reference, so a
+    /// refused call applies nothing.
+    fn set_values<T: Copy + fmt::Debug>(
         &mut self,
         function: &str,
+        base_type: BaseType,
         vrs: &[ValueReference],
         values: &[T],
+        refusal: impl Fn(&Variable, ValueReference, T) -> Option<String>,
         set: impl Fn(&mut (dyn FmuModel + 'static), ValueReference, T) -> Result<(), ModelError>,
     ) -> Status {
+        self.trace(|| format!("{function}(vr={vrs:?}, value={values:?})"));
+        if let Err(status) = self.check_call(function, base_type, vrs, values.len(), Access::Set) {
+            return status;
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            if let Some(message) = refusal(self.variable(base_type, vr), vr, value) {
+                return self.fail(function, Status::Error, message);
+            }
+        }
         for (&vr, &value) in vrs.iter().zip(values) {
             if let Err(error) = set(self.model.as_mut(), vr, value) {
                 return self.model_failure(function, error);
@@ -661,38 +673,14 @@ impl Instance {
 
     /// `fmi2SetReal`: every value must be finite and within the variable's `min`/`max`.
     pub fn set_real(&mut self, vrs: &[ValueReference], values: &[f64]) -> Status {
-        const F: &str = "fmi2SetReal";
-        self.trace(|| format!("{F}(vr={vrs:?}, value={values:?})"));
-        if let Err(status) = self.check_call(F, BaseType::Real, vrs, values.len(), Access::Set) {
-            return status;
-        }
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let variable = self.variable(BaseType::Real, vr);
-            let refusal = match &variable.kind {
-                VariableKind::Real { min, max, .. } => {
-                    if !value.is_finite() {
-                        Some(format!("is not finite ({value})"))
-                    } else if min.is_some_and(|lo| value < lo) || max.is_some_and(|hi| value > hi) {
-                        Some(format!(
-                            "{value} is outside [{}, {}]",
-                            min.unwrap_or(f64::NEG_INFINITY),
-                            max.unwrap_or(f64::INFINITY)
-                        ))
-                    } else {
-                        None
-                    }
-                }
-                _ => None,
-            };
-            if let Some(reason) = refusal {
-                let message = format!(
-                    "value for {:?} (value reference {vr}) {reason}",
-                    variable.name
-                );
-                return self.fail(F, Status::Error, message);
-            }
-        }
-        self.apply_values(F, vrs, values, FmuModel::set_real)
+        self.set_values(
+            "fmi2SetReal",
+            BaseType::Real,
+            vrs,
+            values,
+            real_refusal,
+            FmuModel::set_real,
+        )
     }
 
     /// `fmi2GetInteger`.
@@ -708,26 +696,14 @@ impl Instance {
 
     /// `fmi2SetInteger`: every value must be within the variable's `min`/`max`.
     pub fn set_integer(&mut self, vrs: &[ValueReference], values: &[i32]) -> Status {
-        const F: &str = "fmi2SetInteger";
-        self.trace(|| format!("{F}(vr={vrs:?}, value={values:?})"));
-        if let Err(status) = self.check_call(F, BaseType::Integer, vrs, values.len(), Access::Set) {
-            return status;
-        }
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let variable = self.variable(BaseType::Integer, vr);
-            if let VariableKind::Integer { min, max, .. } = &variable.kind {
-                if min.is_some_and(|lo| value < lo) || max.is_some_and(|hi| value > hi) {
-                    let message = format!(
-                        "value {value} for {:?} (value reference {vr}) is outside [{}, {}]",
-                        variable.name,
-                        min.unwrap_or(i32::MIN),
-                        max.unwrap_or(i32::MAX)
-                    );
-                    return self.fail(F, Status::Error, message);
-                }
-            }
-        }
-        self.apply_values(F, vrs, values, FmuModel::set_integer)
+        self.set_values(
+            "fmi2SetInteger",
+            BaseType::Integer,
+            vrs,
+            values,
+            integer_refusal,
+            FmuModel::set_integer,
+        )
     }
 
     /// `fmi2GetBoolean`.
@@ -743,12 +719,14 @@ impl Instance {
 
     /// `fmi2SetBoolean`.
     pub fn set_boolean(&mut self, vrs: &[ValueReference], values: &[bool]) -> Status {
-        const F: &str = "fmi2SetBoolean";
-        self.trace(|| format!("{F}(vr={vrs:?}, value={values:?})"));
-        if let Err(status) = self.check_call(F, BaseType::Boolean, vrs, values.len(), Access::Set) {
-            return status;
-        }
-        self.apply_values(F, vrs, values, FmuModel::set_boolean)
+        self.set_values(
+            "fmi2SetBoolean",
+            BaseType::Boolean,
+            vrs,
+            values,
+            no_refusal,
+            FmuModel::set_boolean,
+        )
     }
 
     /// `fmi2GetString`: appends one string per value reference to `values` (cleared first).
@@ -772,12 +750,14 @@ impl Instance {
 
     /// `fmi2SetString`.
     pub fn set_string(&mut self, vrs: &[ValueReference], values: &[&str]) -> Status {
-        const F: &str = "fmi2SetString";
-        self.trace(|| format!("{F}(vr={vrs:?}, value={values:?})"));
-        if let Err(status) = self.check_call(F, BaseType::String, vrs, values.len(), Access::Set) {
-            return status;
-        }
-        self.apply_values(F, vrs, values, FmuModel::set_string)
+        self.set_values(
+            "fmi2SetString",
+            BaseType::String,
+            vrs,
+            values,
+            no_refusal,
+            FmuModel::set_string,
+        )
     }
 
     /// `fmi2GetStatus` (no asynchronous stepping, so no status to give).
@@ -991,6 +971,48 @@ fn set_refusal(phase: Phase, variable: &Variable) -> Option<&'static str> {
         }
         _ => None,
     }
+}
+
+/// Why the table refuses a Real value: not finite, or outside the variable's `min`/`max`.
+fn real_refusal(variable: &Variable, vr: ValueReference, value: f64) -> Option<String> {
+    let VariableKind::Real { min, max, .. } = &variable.kind else {
+        return None;
+    };
+    let reason = if !value.is_finite() {
+        format!("is not finite ({value})")
+    } else if min.is_some_and(|lo| value < lo) || max.is_some_and(|hi| value > hi) {
+        format!(
+            "{value} is outside [{}, {}]",
+            min.unwrap_or(f64::NEG_INFINITY),
+            max.unwrap_or(f64::INFINITY)
+        )
+    } else {
+        return None;
+    };
+    Some(format!(
+        "value for {:?} (value reference {vr}) {reason}",
+        variable.name
+    ))
+}
+
+/// Why the table refuses an Integer value: outside the variable's `min`/`max`.
+fn integer_refusal(variable: &Variable, vr: ValueReference, value: i32) -> Option<String> {
+    let VariableKind::Integer { min, max, .. } = &variable.kind else {
+        return None;
+    };
+    (min.is_some_and(|lo| value < lo) || max.is_some_and(|hi| value > hi)).then(|| {
+        format!(
+            "value {value} for {:?} (value reference {vr}) is outside [{}, {}]",
+            variable.name,
+            min.unwrap_or(i32::MIN),
+            max.unwrap_or(i32::MAX)
+        )
+    })
+}
+
+/// Boolean and String values have no range: the table refuses none.
+fn no_refusal<T>(_: &Variable, _: ValueReference, _: T) -> Option<String> {
+    None
 }
 
 #[cfg(test)]
