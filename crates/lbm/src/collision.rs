@@ -22,7 +22,7 @@
 
 use pulp::Simd;
 
-use crate::lattice::{W_EDGE, W_FACE, W_REST};
+use crate::lattice::{W_EDGE, W_FACE};
 use crate::{LbmError, Real};
 
 /// The base collision operator.
@@ -269,7 +269,6 @@ pub(crate) fn collide<R: Real, S: Simd, const TRT: bool, const LES: bool, const 
     let half = R::of(0.5);
     let one = f[0].constant(R::ONE);
     let three = R::of(3.0);
-    let w0 = R::of(W_REST);
     // pair sums and differences: density, momentum and the (anti)symmetric parts
     let sum: [Lanes<R, S>; 9] = core::array::from_fn(|p| f[2 * p + 1] + f[2 * p + 2]);
     let d: [Lanes<R, S>; 9] = core::array::from_fn(|p| f[2 * p + 1] - f[2 * p + 2]);
@@ -311,13 +310,13 @@ pub(crate) fn collide<R: Real, S: Simd, const TRT: bool, const LES: bool, const 
     // geq_{2p+1} = sym_p + asym_p, geq_{2p+2} = sym_p - asym_p
     let base = (rho * u2).mul_add(one.constant(R::of(-1.5)), rho_dev);
     let rho45 = rho * R::of(4.5);
-    let sym: [Lanes<R, S>; 9] = core::array::from_fn(|p| {
+    // sym_p · scale = w_p (base + 4.5 ρ (c_p·u)²) · scale
+    let sym = |p: usize, scale: Lanes<R, S>| {
         let w = R::of(PAIR_W[p]);
-        ((rho45 * w) * cu[p]).mul_add(cu[p], base * w)
-    });
-
+        ((rho45 * scale * w) * cu[p]).mul_add(cu[p], base * scale * w)
+    };
     let (omega_plus, omega_minus) = if LES {
-        let s: [Lanes<R, S>; 9] = core::array::from_fn(|p| sum[p] - (sym[p] + sym[p]));
+        let s: [Lanes<R, S>; 9] = core::array::from_fn(|p| sum[p] - sym(p, one + one));
         let pxx = s[0] + s[3] + s[4] + s[5] + s[6];
         let pyy = s[1] + s[3] + s[4] + s[7] + s[8];
         let pzz = s[2] + s[5] + s[6] + s[7] + s[8];
@@ -348,18 +347,17 @@ pub(crate) fn collide<R: Real, S: Simd, const TRT: bool, const LES: bool, const 
     let (keep_plus, keep_minus) = ((one - omega_plus) * half, (one - omega_minus) * half);
     // ω⁻ asym_p = 3 ω⁻ ρ w_p c_p·u
     let rho3_minus = rho * omega_minus * three;
-    let mut out0 = (base * w0 - f[0]).mul_add(omega_plus, f[0]);
+    let mut plus = [one; 9];
     let mut pair = |p: usize, sym_term: Lanes<R, S>, asym_term: Lanes<R, S>| {
-        let plus = sum[p].mul_add(keep_plus, sym_term);
+        plus[p] = sum[p].mul_add(keep_plus, sym_term);
         let minus = d[p].mul_add(keep_minus, asym_term);
-        f[2 * p + 1] = plus + minus;
-        f[2 * p + 2] = plus - minus;
+        f[2 * p + 1] = plus[p] + minus;
+        f[2 * p + 2] = plus[p] - minus;
     };
     if FORCED {
         let src_plus = one - omega_plus * half;
         let src_minus = one - omega_minus * half;
         let uf = ux.mul_add(fx, uy.mul_add(fy, uz * fz));
-        out0 = out0 - src_plus * uf * (three * w0);
         let cf = [
             fx,
             fy,
@@ -375,17 +373,24 @@ pub(crate) fn collide<R: Real, S: Simd, const TRT: bool, const LES: bool, const 
             let w = R::of(PAIR_W[p]);
             let s_sym = (cu[p] * cf[p] * R::of(9.0) - uf * three) * w;
             let s_asym = cf[p] * (three * w);
-            let sym_term = omega_plus.mul_add(sym[p], src_plus * s_sym);
+            let sym_term = src_plus.mul_add(s_sym, sym(p, omega_plus));
             let asym_term = (rho3_minus * w).mul_add(cu[p], src_minus * s_asym);
             pair(p, sym_term, asym_term);
         }
     } else {
         for p in 0..9 {
             let w = R::of(PAIR_W[p]);
-            pair(p, omega_plus * sym[p], (rho3_minus * w) * cu[p]);
+            pair(p, sym(p, omega_plus), (rho3_minus * w) * cu[p]);
         }
     }
-    f[0] = out0;
+    // The collision conserves mass, so the rest population closes the balance,
+    // f*_0 = (ρ - 1) - 2 Σ P: equal to f_0 - ω⁺ (f_0 - f_0^eq) - (1 - ω⁺/2) 3 w_0 u·F, but with no
+    // bias from the rounded weights (whose sum is not exactly 1 in f32), which made f32 lose
+    // mass slowly in proportion to u².
+    let sum_plus = ((plus[0] + plus[1]) + (plus[2] + plus[3]))
+        + ((plus[4] + plus[5]) + (plus[6] + plus[7]))
+        + plus[8];
+    f[0] = sum_plus.mul_add(one.constant(R::of(-2.0)), rho_dev);
     outside
 }
 

@@ -1227,19 +1227,31 @@ impl<R: Real, S: Simd> Span<'_, '_, R, S> {
             &[]
         };
         let sponge_row = Lanes::splat(self.simd, ctx.sponge.row(self.y, self.z));
+        // the span's 19 row slices, each of length n (so the loop below needs no bounds
+        // checks), written out so that every index is a constant
+        macro_rules! rows {
+            ($($slot:ident $q:literal)*) => {{
+                let [$($slot),*] = slots;
+                [$(&mut $slot[self.start[$q]..self.start[$q] + n]),*]
+            }};
+        }
+        let mut rows: [&mut [R]; Q] = rows!(
+            s0 0 s1 1 s2 2 s3 3 s4 4 s5 5 s6 6 s7 7 s8 8 s9 9 s10 10 s11 11 s12 12 s13 13 s14 14
+            s15 15 s16 16 s17 17 s18 18
+        );
         let lanes = R::simd_lanes::<S>();
         let mut outside = Lanes::splat(self.simd, R::ZERO);
         let mut i = 0;
         while i + lanes <= n {
             let flags = self.cells::<TRT, LES, FORCED, COPY, true>(
-                slots, i, lanes, &force, sponge_x, sponge_row,
+                &mut rows, i, lanes, &force, sponge_x, sponge_row,
             );
             outside = outside.max(flags);
             i += lanes;
         }
         if i < n {
             let flags = self.cells::<TRT, LES, FORCED, COPY, false>(
-                slots,
+                &mut rows,
                 i,
                 n - i,
                 &force,
@@ -1264,7 +1276,7 @@ impl<R: Real, S: Simd> Span<'_, '_, R, S> {
         const FULL: bool,
     >(
         &self,
-        slots: &mut [&mut [R]; Q],
+        rows: &mut [&mut [R]; Q],
         i: usize,
         len: usize,
         force: &[&[R]; 3],
@@ -1279,8 +1291,10 @@ impl<R: Real, S: Simd> Span<'_, '_, R, S> {
                 Lanes::load_partial(simd, &from[..len])
             }
         };
-        let mut cell: [Lanes<R, S>; Q] =
-            core::array::from_fn(|q| load(&slots[q][self.start[q] + i..]));
+        macro_rules! load_all {
+            ($($q:literal)*) => { [$(load(&rows[$q][i..])),*] };
+        }
+        let mut cell: [Lanes<R, S>; Q] = load_all!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18);
         let mut outside = Lanes::splat(simd, R::ZERO);
         if !COPY {
             let force = core::array::from_fn(|c| {
@@ -1301,15 +1315,18 @@ impl<R: Real, S: Simd> Span<'_, '_, R, S> {
                 }
             }
         }
-        for q in 0..Q {
-            let at = self.start[opposite(q)] + i;
-            let to = &mut slots[opposite(q)][at..at + len];
-            if FULL {
-                cell[q].store(to);
-            } else {
-                cell[q].store_partial(to);
-            }
+        // unrolled: constant slot indices, the 19 registers stored straight from the collision
+        macro_rules! store {
+            ($($q:literal)*) => {$({
+                let to = &mut rows[opposite($q)][i..i + len];
+                if FULL {
+                    cell[$q].store(to);
+                } else {
+                    cell[$q].store_partial(to);
+                }
+            })*};
         }
+        store!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18);
         outside
     }
 }
