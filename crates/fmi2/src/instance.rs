@@ -365,53 +365,60 @@ impl Instance {
         Status::Ok
     }
 
-    /// `fmi2EnterInitializationMode`.
-    pub fn enter_initialization_mode(&mut self) -> Status {
-        const F: &str = "fmi2EnterInitializationMode";
-        self.trace(|| format!("{F}()"));
-        if let Err(status) = self.require_phase(F, &[Phase::Instantiated]) {
+    /// A plain state-machine step: the trace, the phase check (`from`), the model call, and on
+    /// success the phase `to`.
+    fn transition(
+        &mut self,
+        function: &str,
+        from: &[Phase],
+        to: Phase,
+        call: impl FnOnce(&mut dyn FmuModel, &mut Log) -> Result<(), ModelError>,
+    ) -> Status {
+        self.trace(|| format!("{function}()"));
+        if let Err(status) = self.require_phase(function, from) {
             return status;
         }
-        match self.model.enter_initialization_mode() {
+        match call(self.model.as_mut(), &mut self.log) {
             Ok(()) => {
-                self.phase = Phase::InitializationMode;
+                self.phase = to;
                 Status::Ok
             }
-            Err(error) => self.fail(F, Status::Error, error),
+            Err(error) => self.fail(function, Status::Error, error),
         }
     }
 
-    /// `fmi2ExitInitializationMode`.
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        self.transition(
+            "fmi2EnterInitializationMode",
+            &[Phase::Instantiated],
+            Phase::InitializationMode,
+            |model, _| model.enter_initialization_mode(),
+        )
+    }
+
+    /// `fmi2ExitInitializationMode`: the communication time starts at the start time.
     pub fn exit_initialization_mode(&mut self) -> Status {
-        const F: &str = "fmi2ExitInitializationMode";
-        self.trace(|| format!("{F}()"));
-        if let Err(status) = self.require_phase(F, &[Phase::InitializationMode]) {
-            return status;
+        let status = self.transition(
+            "fmi2ExitInitializationMode",
+            &[Phase::InitializationMode],
+            Phase::StepComplete,
+            |model, log| model.exit_initialization_mode(log),
+        );
+        if status == Status::Ok {
+            self.time = self.start_time;
         }
-        match self.model.exit_initialization_mode(&mut self.log) {
-            Ok(()) => {
-                self.phase = Phase::StepComplete;
-                self.time = self.start_time;
-                Status::Ok
-            }
-            Err(error) => self.fail(F, Status::Error, error),
-        }
+        status
     }
 
     /// `fmi2Terminate`.
     pub fn terminate(&mut self) -> Status {
-        const F: &str = "fmi2Terminate";
-        self.trace(|| format!("{F}()"));
-        if let Err(status) = self.require_phase(F, &[Phase::StepComplete, Phase::StepFailed]) {
-            return status;
-        }
-        match self.model.terminate() {
-            Ok(()) => {
-                self.phase = Phase::Terminated;
-                Status::Ok
-            }
-            Err(error) => self.fail(F, Status::Error, error),
-        }
+        self.transition(
+            "fmi2Terminate",
+            &[Phase::StepComplete, Phase::StepFailed],
+            Phase::Terminated,
+            |model, _| model.terminate(),
+        )
     }
 
     /// `fmi2Reset`: a fresh model from the factory, back to the instantiated state; the log
