@@ -16,6 +16,21 @@
 //! The returned load is the immersed-boundary reaction only: for an accelerating rigid body
 //! add the inertia of the fluid enclosed by the markers, `ρ V dU_c/dt` (and its angular
 //! counterpart), as the internal-mass correction of Uhlmann (2005) / Feng & Michaelides.
+//!
+//! # Cost (issue 7: the IB share of the robot plant's step)
+//!
+//! Step 1 is [`ImmersedBoundary::gather`], steps 2-4 [`ImmersedBoundary::force`]; a coupled
+//! rigid body reads [`ImmersedBoundary::samples`] between them, so the lattice is read once
+//! per step for both (the robot's coupling used to sample the markers a second time). The
+//! supports of a closed body fill most of their bounding box (the robot at Δx = 0.05 m: 211
+//! markers, 13 504 stencil entries, a box of 1089 nodes of which 862 are reached), so the
+//! nodes live in that dense box, addressed by arithmetic, and only the reached ones are
+//! gathered; the kernel weights are computed once per marker and step. Everything runs on
+//! the calling thread: rayon over the 862 nodes and 211 markers was twice as slow on the
+//! shared 2-core machine (load 5: gather 390-520 µs against 220-240 µs serial), the pool's
+//! wake-up costing more than the work. Results are bit-identical to gathering per stencil
+//! entry: the same values are summed in the same order (zero weights and absent nodes add
+//! exact zeros). Measured with `aquafmu bench plant`: see `results/characterize/README.md`.
 
 use crate::fluid::{Boundary, Fluid};
 use crate::{LbmError, Real};
@@ -212,11 +227,12 @@ impl Layout {
         self.extent.iter().product()
     }
 
-    /// Raw lattice coordinates of node `id`.
-    fn raw(&self, id: usize) -> [i64; 3] {
-        let [ex, ey, _] = self.extent;
-        let local = [id % ex, (id / ex) % ey, id / (ex * ey)];
-        core::array::from_fn(|a| self.lo[a] + local[a] as i64)
+    /// Raw lattice coordinates of the nodes in index order.
+    fn raw_nodes(&self) -> impl Iterator<Item = [i64; 3]> {
+        let ([x0, y0, z0], [ex, ey, ez]) = (self.lo, self.extent.map(|e| e as i64));
+        (z0..z0 + ez).flat_map(move |z| {
+            (y0..y0 + ey).flat_map(move |y| (x0..x0 + ex).map(move |x| [x, y, z]))
+        })
     }
 
     /// `(node index, weight)` of the 64 nodes of a kernel's support, zero weights included,
@@ -379,9 +395,12 @@ impl ImmersedBoundary {
         patch.layout = Layout::new(lo, hi, size, &faces);
         let nodes = patch.layout.nodes();
         patch.cells.clear();
-        patch.cells.extend((0..nodes).map(|id| {
-            resolve(patch.layout.raw(id), size, &faces).filter(|&cell| !fluid.is_solid(cell))
-        }));
+        patch.cells.extend(
+            patch
+                .layout
+                .raw_nodes()
+                .map(|raw| resolve(raw, size, &faces).filter(|&cell| !fluid.is_solid(cell))),
+        );
         patch.reached.clear();
         patch.reached.resize(nodes, false);
         for (k, kernel) in self.kernels.iter().enumerate() {
