@@ -700,7 +700,8 @@ impl<R: Real> Fluid<R> {
     pub(crate) fn force_lattice(&self, cell: [usize; 3]) -> [f64; 3] {
         let [nx, ny, _] = self.config.size;
         let [x, y, z] = cell;
-        core::array::from_fn(|c| self.force[((z * 3 + c) * ny + y) * nx + x].to_f64())
+        let value = |c: usize| self.force[((z * 3 + c) * ny + y) * nx + x].to_f64();
+        [value(0), value(1), value(2)]
     }
 
     /// Body force density in lattice units.
@@ -872,14 +873,18 @@ impl<R: Real> Fluid<R> {
         let here = signed(cell);
         let odd_next = self.steps % 2 == 1;
         let f = &self.f[..];
-        core::array::from_fn(|q| {
+        // a plain loop: `array::from_fn`'s closure was not inlined here (19 calls per cell in
+        // the immersed boundary's gather)
+        let mut g = [0.0; Q];
+        for (q, v) in g.iter_mut().enumerate() {
             let at = if odd_next {
                 self.grid.at(opposite(q), shifted(here, q, -1))
             } else {
                 self.grid.at(q, here)
             };
-            f[at].to_f64()
-        })
+            *v = f[at].to_f64();
+        }
+        g
     }
 
     /// Lattice density and momentum `Σ c f` (no force correction) of a cell, after streaming.
