@@ -294,6 +294,9 @@ impl Patch {
 /// interpolated fluid before it sets the marker velocities (an implicit rigid body) reads
 /// [`Self::samples`] in between. The results are bit-identical to gathering per stencil
 /// entry: the same values summed in the same order.
+///
+/// The scratch box spans the bounding box of all markers' supports: meant for one compact
+/// body (or bodies close together); give distant bodies an instance each.
 #[derive(Debug, Clone)]
 pub struct ImmersedBoundary {
     iterations: usize,
