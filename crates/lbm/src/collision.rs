@@ -1,4 +1,4 @@
-//! Collision operators with Guo's forcing, written once for a block of `W` cells.
+//! Collision operators with Guo's forcing, written once for a SIMD register of cells.
 //!
 //! All operators are written in two-relaxation-time form: for each pair of opposite directions
 //! `(i, ī)` the populations split into a symmetric part `g⁺ = (g_i + g_ī)/2` relaxed with `ω⁺`

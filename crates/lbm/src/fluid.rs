@@ -18,10 +18,15 @@
 //! the step needs one lattice and no write-allocate traffic. Threads: an even-step task owns
 //! the 19 slot-planes of its `z` plane; an odd-step task for plane `z` owns the slot-planes
 //! `(q, z + c_qz)`, each of which has exactly one owner; the `&mut` slot-planes are handed out
-//! by moving them, so the crate needs no `unsafe`. Every fluid cell runs the same kernel: 19
-//! row slices, [`BLOCK`] cells at a time copied to a local array (no aliasing), a per-cell
-//! collision loop that LLVM vectorises, compiled for AVX-512, AVX2 or SSE2 at run time
-//! ([`pulp::Arch::dispatch`]).
+//! by moving them, so the crate needs no `unsafe`. Every fluid cell runs the same kernel:
+//! the task's slot-planes are ordered by the incoming population they hold, each fluid span
+//! of a row becomes 19 row slices, and a register of cells at a time (16 `f32` / 8 `f64` with
+//! AVX-512) is loaded straight from them, collided with explicit SIMD ([`pulp::Simd`],
+//! [`crate::Real`]'s `simd_*` items; FMA where the instruction set has it) and stored back,
+//! the span's tail with masked loads and stores. The instruction set is picked at run time
+//! ([`pulp::Arch::dispatch`]: AVX-512, AVX2 + FMA, or the scalar baseline). The periodic rows
+//! and row ends of a task's slot-planes are copied by the task itself while they are in cache.
+//! The lattice lives on 2 MiB pages ([`crate::HugePageBuffer`]).
 //!
 //! # Boundaries (pull form, link-wise, walls half-way between nodes)
 //!
