@@ -317,34 +317,80 @@ struct Link {
     term: u16,
 }
 
-/// One link pass: `f[dst] = f[src] (+ wall term)`, sorted by destination, `plane_start[z']`
-/// the first link whose destination lies in padded plane `z'`.
+/// One link pass: `f[dst] = f[src] (+ wall term)`, as runs of links whose destinations and
+/// sources are both consecutive and whose wall term is the same (a wall face's links form
+/// runs of a row's length): each run is a slice copy instead of an indexed gather with a
+/// cache miss per link. Sorted by destination; `plane_start[z']` is the first run whose
+/// destination lies in padded plane `z'`.
 #[derive(Debug, Clone, Default)]
 struct LinkPass {
-    src: Vec<u32>,
-    dst: Vec<u32>,
-    term: Vec<u16>,
+    runs: Vec<LinkRun>,
     plane_start: Vec<usize>,
+    /// Number of links (values) in all runs.
+    len: usize,
+}
+
+/// `len` links `f[dst + k] = f[src + k] (+ wall term)`; their values are `value_at ..` in
+/// the gather buffer.
+#[derive(Debug, Clone, Copy)]
+struct LinkRun {
+    dst: usize,
+    src: usize,
+    len: usize,
+    term: u16,
+    value_at: usize,
 }
 
 impl LinkPass {
     /// From `(dst, src, term)` triples, for planes of `plane` values.
     fn new(mut links: Vec<(u32, u32, u16)>, plane: usize, planes: usize) -> Self {
         links.sort_unstable();
+        let mut runs: Vec<LinkRun> = Vec::new();
+        for &(dst, src, term) in &links {
+            let (dst, src) = (dst as usize, src as usize);
+            match runs.last_mut() {
+                Some(r)
+                    if r.dst + r.len == dst
+                        && r.src + r.len == src
+                        && r.term == term
+                        && r.dst / plane == dst / plane =>
+                {
+                    r.len += 1
+                }
+                _ => runs.push(LinkRun {
+                    dst,
+                    src,
+                    len: 1,
+                    term,
+                    value_at: 0,
+                }),
+            }
+        }
+        let mut len = 0;
+        for r in &mut runs {
+            r.value_at = len;
+            len += r.len;
+        }
         let mut plane_start = Vec::with_capacity(planes + 1);
         let mut k = 0;
         for z in 0..=planes {
-            while k < links.len() && (links[k].0 as usize) < z * plane {
+            while k < runs.len() && runs[k].dst < z * plane {
                 k += 1;
             }
             plane_start.push(k);
         }
         Self {
-            dst: links.iter().map(|l| l.0).collect(),
-            src: links.iter().map(|l| l.1).collect(),
-            term: links.iter().map(|l| l.2).collect(),
+            runs,
             plane_start,
+            len,
         }
+    }
+
+    /// The first value (in the gather buffer) of plane `z`'s runs.
+    fn value_start(&self, z: usize) -> usize {
+        self.runs
+            .get(self.plane_start[z])
+            .map_or(self.len, |r| r.value_at)
     }
 }
 
@@ -627,33 +673,58 @@ impl<R: Real> Fluid<R> {
         let f = &mut f[..];
         let odd_next = *steps % 2 == 1;
         periodic_copies(f, *grid, &config.faces, odd_next, rows);
-        let pass = if odd_next { pre } else { post };
-        let value = |read: &[R], k: usize| {
-            let mut x = read[pass.src[k] as usize];
-            if pass.term[k] != NO_TERM {
-                x += wall_terms[usize::from(pass.term[k])];
+        let pass = if odd_next { &*pre } else { &*post };
+        let wall_terms = &*wall_terms;
+        // the values of one run, from `read` into `to`
+        let gather = |read: &[R], run: &LinkRun, to: &mut [R]| {
+            copy_run(to, &read[run.src..run.src + run.len]);
+            if run.term != NO_TERM {
+                let term = wall_terms[usize::from(run.term)];
+                for v in to.iter_mut() {
+                    *v += term;
+                }
             }
-            x
         };
-        if pass.src.len() < PARALLEL_MIN {
-            // small lattices: rayon's overhead would exceed the work (reads never alias writes)
-            for k in 0..pass.src.len() {
-                f[pass.dst[k] as usize] = value(f, k);
+        let values = &mut link_values[..pass.len];
+        if pass.len < PARALLEL_MIN {
+            // small lattices: rayon's overhead would exceed the work
+            for run in &pass.runs {
+                gather(f, run, &mut values[run.value_at..run.value_at + run.len]);
+            }
+            for run in &pass.runs {
+                copy_run(
+                    &mut f[run.dst..run.dst + run.len],
+                    &values[run.value_at..run.value_at + run.len],
+                );
             }
             return;
         }
-        let values = &mut link_values[..pass.src.len()];
+        // gather (reads only) plane by plane of destinations, then scatter plane by plane
+        let planes = pass.plane_start.len() - 1;
+        let mut chunks = Vec::with_capacity(planes);
+        let mut rest = values;
+        for z in 0..planes {
+            let (chunk, tail) = rest.split_at_mut(pass.value_start(z + 1) - pass.value_start(z));
+            chunks.push(chunk);
+            rest = tail;
+        }
         let read = &*f;
-        values
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(k, v)| *v = value(read, k));
-        let values = &*values;
+        chunks.into_par_iter().enumerate().for_each(|(z, chunk)| {
+            let first = pass.value_start(z);
+            for run in &pass.runs[pass.plane_start[z]..pass.plane_start[z + 1]] {
+                let at = run.value_at - first;
+                gather(read, run, &mut chunk[at..at + run.len]);
+            }
+        });
+        let values = &link_values[..pass.len];
         let plane = Q * grid.slot_plane();
         f.par_chunks_mut(plane).enumerate().for_each(|(z, chunk)| {
             let base = z * plane;
-            for k in pass.plane_start[z]..pass.plane_start[z + 1] {
-                chunk[pass.dst[k] as usize - base] = values[k];
+            for run in &pass.runs[pass.plane_start[z]..pass.plane_start[z + 1]] {
+                copy_run(
+                    &mut chunk[run.dst - base..run.dst - base + run.len],
+                    &values[run.value_at..run.value_at + run.len],
+                );
             }
         });
     }
@@ -1002,6 +1073,17 @@ impl<R: Real> Fluid<R> {
         self.update_wall_terms();
         self.apply_links(true);
         Ok(())
+    }
+}
+
+/// Copies a link run: a single value inline (the links through an x face are runs of one,
+/// and a `memcpy` call per value cost more than the copy), longer runs as slices.
+#[inline(always)]
+fn copy_run<R: Real>(to: &mut [R], from: &[R]) {
+    if let ([t], [f]) = (&mut *to, from) {
+        *t = *f;
+    } else {
+        to.copy_from_slice(from);
     }
 }
 
