@@ -310,6 +310,9 @@ pub struct ImmersedBoundary {
     /// [`Self::force`] used it), so that a force on other markers or another step is refused.
     gathered_step: Option<u64>,
     gathered_positions: Vec<[f64; 3]>,
+    /// The lattice step of the node states, if no reached node had a force in the field
+    /// then (see [`Self::gathered_velocity`]).
+    states_step: Option<u64>,
     delta: Vec<[f64; 3]>,
     marker_force: Vec<[f64; 3]>,
 }
@@ -332,6 +335,7 @@ impl ImmersedBoundary {
             samples: Vec::new(),
             gathered_step: None,
             gathered_positions: Vec::new(),
+            states_step: None,
             delta: Vec::new(),
             marker_force: Vec::new(),
         })
@@ -371,6 +375,7 @@ impl ImmersedBoundary {
     pub fn gather<R: Real>(&mut self, fluid: &Fluid<R>, markers: &Markers) -> Result<(), LbmError> {
         markers.validate()?;
         self.gathered_step = None;
+        self.states_step = None;
         let units = *fluid.units();
         let size = fluid.size();
         let faces = fluid.config().faces;
@@ -426,6 +431,7 @@ impl ImmersedBoundary {
         let body = fluid.body_lattice();
         patch.states.clear();
         patch.states.resize(nodes, [0.0; 8]);
+        let mut field_free = true;
         for ((state, cell), &reached) in patch
             .states
             .iter_mut()
@@ -437,6 +443,7 @@ impl ImmersedBoundary {
             };
             let (rho, j) = fluid.lattice_moments(*cell);
             let f = fluid.force_lattice(*cell);
+            field_free &= f == [0.0; 3];
             let u: [f64; 3] = core::array::from_fn(|a| (j[a] + 0.5 * (body[a] + f[a])) / rho);
             let u_si = u.map(|v| units.velocity_to_si(v));
             *state = [
@@ -464,7 +471,38 @@ impl ImmersedBoundary {
         }
         self.gathered_positions.clone_from(&markers.positions);
         self.gathered_step = Some(fluid.steps());
+        self.states_step = field_free.then_some(fluid.steps());
         Ok(())
+    }
+
+    /// The velocity [m/s] at `cell` of the last [`Self::gather`] on this lattice step, if
+    /// the cell was a support node and the force field was empty there: then it is bit for
+    /// bit [`Fluid::moments`]'s velocity, without reading the lattice again (for a coupling's
+    /// sums over the body's interior).
+    pub fn gathered_velocity<R: Real>(
+        &self,
+        fluid: &Fluid<R>,
+        cell: [usize; 3],
+    ) -> Option<[f64; 3]> {
+        if self.states_step != Some(fluid.steps()) {
+            return None;
+        }
+        let layout = &self.patch.layout;
+        let mut id = 0;
+        for a in (0..3).rev() {
+            let local = if layout.wrapped[a] {
+                cell[a] as i64
+            } else {
+                cell[a] as i64 - layout.lo[a]
+            };
+            if !(0..layout.extent[a] as i64).contains(&local) {
+                return None;
+            }
+            id = id * layout.extent[a] + local as usize;
+        }
+        let state = &self.patch.states[id];
+        (self.patch.reached[id] && self.patch.cells[id] == Some(cell))
+            .then(|| [state[5], state[6], state[7]])
     }
 
     /// Steps 2-4 of the module docs from the last [`Self::gather`] of the same markers on the

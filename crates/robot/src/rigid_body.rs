@@ -409,7 +409,10 @@ impl RigidBody {
                 continue;
             }
             let (rx, ry) = (node[0] as f64 * dx - c[0], node[1] as f64 * dx - c[1]);
-            let u = fluid.moments(node).velocity;
+            let u = self
+                .ib
+                .gathered_velocity(fluid, node)
+                .unwrap_or_else(|| fluid.moments(node).velocity);
             weight += phi;
             spin_weight += phi * (rx * rx + ry * ry);
             total[0] += phi * u[0];
