@@ -253,6 +253,18 @@ lane_op!(Sub, sub, simd_sub);
 lane_op!(Mul, mul, simd_mul);
 lane_op!(Div, div, simd_div);
 
+/// The nine opposite pairs' values of an expression in `p`, written out: `array::from_fn`'s
+/// closure is not always inlined where the kernel is instantiated in another crate, and its
+/// SIMD operations then become calls (the TRT+LES plant step ran 6x slower).
+#[rustfmt::skip]
+macro_rules! per_pair {
+    (|$p:ident| $e:expr) => {[
+        { let $p = 0; $e }, { let $p = 1; $e }, { let $p = 2; $e },
+        { let $p = 3; $e }, { let $p = 4; $e }, { let $p = 5; $e },
+        { let $p = 6; $e }, { let $p = 7; $e }, { let $p = 8; $e },
+    ]};
+}
+
 /// Collides one register of cells in place (post-streaming → post-collision populations,
 /// deviation form).
 ///
@@ -270,8 +282,8 @@ pub(crate) fn collide<R: Real, S: Simd, const TRT: bool, const LES: bool, const 
     let one = f[0].constant(R::ONE);
     let three = R::of(3.0);
     // pair sums and differences: density, momentum and the (anti)symmetric parts
-    let sum: [Lanes<R, S>; 9] = core::array::from_fn(|p| f[2 * p + 1] + f[2 * p + 2]);
-    let d: [Lanes<R, S>; 9] = core::array::from_fn(|p| f[2 * p + 1] - f[2 * p + 2]);
+    let sum: [Lanes<R, S>; 9] = per_pair!(|p| f[2 * p + 1] + f[2 * p + 2]);
+    let d: [Lanes<R, S>; 9] = per_pair!(|p| f[2 * p + 1] - f[2 * p + 2]);
     let rho_dev = f[0]
         + (((sum[0] + sum[1]) + (sum[2] + sum[3])) + ((sum[4] + sum[5]) + (sum[6] + sum[7])))
         + sum[8];
@@ -316,7 +328,8 @@ pub(crate) fn collide<R: Real, S: Simd, const TRT: bool, const LES: bool, const 
         ((rho45 * scale * w) * cu[p]).mul_add(cu[p], base * scale * w)
     };
     let (omega_plus, omega_minus) = if LES {
-        let s: [Lanes<R, S>; 9] = core::array::from_fn(|p| sum[p] - sym(p, one + one));
+        let two = one + one;
+        let s: [Lanes<R, S>; 9] = per_pair!(|p| sum[p] - sym(p, two));
         let pxx = s[0] + s[3] + s[4] + s[5] + s[6];
         let pyy = s[1] + s[3] + s[4] + s[7] + s[8];
         let pzz = s[2] + s[5] + s[6] + s[7] + s[8];
