@@ -622,8 +622,11 @@ fn render(records: &[Record]) -> String {
         let _ = writeln!(
             md,
             "Quiet machine: load average at most {busiest:.1} on {cores} cores, {sliced} of {runs} \
-             peer runs time-sliced (cpu/wall < 0.9 × threads). With non-temporal stores (no \
-             write-allocate) a kernel can exceed the triad-counted roofline.\n"
+             peer runs time-sliced (cpu/wall < 0.9 × threads). A kernel can exceed the \
+             triad-counted roofline with non-temporal stores (no write-allocate), and a \
+             lattice that fits in the last-level cache (`lscpu`; 480 MiB L3 on this machine \
+             in session 3, a 128³ lattice does) is not bound by the triad's DRAM bandwidth \
+             at all.\n"
         );
     }
     let of_roofline =
