@@ -194,10 +194,12 @@ mod tests {
             *v = i as f64;
         }
         assert_eq!(buffer[LARGE - 1], (LARGE - 1) as f64);
-        // this machine runs THP in `madvise` (or `always`) mode: the advised, touched
-        // mapping must be on huge pages (at least its 3 whole 2 MiB frames of 6 MiB and a bit)
+        // unless THP is off for the system (`never`) or for this process (prctl), the advised,
+        // touched mapping must be on huge pages (at least its 3 whole 2 MiB frames of 6 MiB)
         let thp = std::fs::read_to_string("/sys/kernel/mm/transparent_hugepage/enabled");
-        if thp.is_ok_and(|mode| !mode.contains("[never]")) {
+        let process = std::fs::read_to_string("/proc/self/status");
+        let process_allows = process.is_ok_and(|status| !status.contains("THP_enabled:\t0"));
+        if process_allows && thp.is_ok_and(|mode| !mode.contains("[never]")) {
             let share = huge_page_share(&buffer).expect("resident");
             assert!(share > 0.9, "huge-page share {share}");
         }
