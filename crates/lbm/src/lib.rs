@@ -6,6 +6,7 @@
 //! - [`collision`]: BGK (Eq. 10-13, Guo forcing in its correct form), TRT and Smagorinsky LES.
 //! - [`fluid`]: the lattice, boundary conditions and the fused stream-collide step.
 //! - [`ibm`]: the direct-forcing immersed boundary with Peskin's 4-point kernel (Eq. 18-22).
+//! - [`point_force`]: regularised point forces for bodies too thin to resolve (line elements).
 //! - [`cases`]: the validation cases (Poiseuille, cylinder, sphere) shared by CLI and tests.
 //! - [`io`]: VTK writers (`.vti`, `.vtp`) working from read-only accessors.
 //! - [`pages`]: zeroed arrays on 2 MiB transparent huge pages, for the lattice.
@@ -21,6 +22,7 @@ pub mod ibm;
 pub mod io;
 pub mod lattice;
 pub mod pages;
+pub mod point_force;
 mod real;
 pub mod units;
 
@@ -29,5 +31,6 @@ pub use error::{Divergence, LbmError};
 pub use fluid::{Boundary, Faces, Fields, Fluid, FluidConfig, Moments, Sponge, BLOCK_DEPTH};
 pub use ibm::{ImmersedBoundary, Load, Markers};
 pub use pages::{huge_page_share, HugePageBuffer};
+pub use point_force::PointForces;
 pub use real::Real;
 pub use units::{PhysicalParams, Units};

@@ -14,7 +14,11 @@
 //!   (0.2 m from the vertical axis) with their axes horizontal and perpendicular to their leg
 //!   (the direction each propeller pushes).
 //!
-//! The surface of the union is sampled with markers about `spacing` apart (≈ Δx): each part's
+//! Parts thinner than [`LINE_DIAMETER`] (the legs and housings) are not resolved: they are
+//! line elements ([`LineElement`], [`crate::line_drag`]) with a drag law, because the immersed
+//! boundary's diffuse interface makes a body one or two cells across several times too thick
+//! (the robot's damping then fell linearly with the grid). The surface of the union of the
+//! other parts (the dome) is sampled with markers about `spacing` apart (≈ Δx): each part's
 //! surface is sampled on its own (Fibonacci points on the dome, rings on discs and cylinders,
 //! equal areas within a part), and markers inside another part are dropped, so what remains
 //! is the closed outer surface. Enclosed volume and yaw moment of the enclosed volume (needed
@@ -25,6 +29,13 @@ use core::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 use robot::allocation::LEVER_ARM;
 use robot::body::SHELL_RADIUS;
+
+use crate::line_drag::{self, LineElement};
+
+/// Parts thinner than this are line elements, not resolved surfaces, m: 2 cells of the
+/// plant's operating grid (Δx = 0.05 m), so that the legs (30 mm) and housings (60 mm) are
+/// line elements on every grid and the dome (0.3 m across) is resolved on every grid.
+pub const LINE_DIAMETER: f64 = 0.1;
 
 /// Dimensions of the simplified robot, m (see the module docs; our choice except the shell).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,13 +78,15 @@ pub struct Surface {
     pub points: Vec<[f64; 3]>,
     /// Surface area each marker represents, m².
     pub areas: Vec<f64>,
-    /// Enclosed volume, m³.
+    /// The parts too thin to resolve, as line elements (body frame).
+    pub lines: Vec<LineElement>,
+    /// Volume enclosed by the markers, m³.
     pub volume: f64,
     /// `∫ (x² + y²) dV` over the enclosed volume, m⁵ (times ρ: the enclosed fluid's yaw inertia).
     pub yaw_moment: f64,
-    /// Largest horizontal distance of a marker from the vertical axis, m.
+    /// Largest horizontal distance of a marker or line element from the vertical axis, m.
     pub horizontal_extent: f64,
-    /// Lowest and highest marker height, m.
+    /// Lowest and highest marker or line-element height, m.
     pub vertical_extent: [f64; 2],
     /// The solid the markers sample (for the signed distance).
     shape: Shape,
@@ -109,17 +122,23 @@ impl Surface {
         let (points, areas) = sphere_points(radius, spacing, |_| true);
         let volume = 4.0 / 3.0 * PI * radius.powi(3);
         Self::finish(
-            points,
-            areas,
+            (points, areas, Vec::new()),
             volume,
             0.4 * volume * radius * radius,
             Shape::Sphere(radius),
         )
     }
 
-    /// The simplified robot (module docs) with markers about `spacing` apart.
+    /// The simplified robot (module docs): markers about `spacing` apart on the parts at
+    /// least [`LINE_DIAMETER`] thick, line elements at most `spacing` long for the others.
     pub fn robot(dims: &RobotDimensions, spacing: f64) -> Self {
-        let parts = parts(dims);
+        let all = parts(dims);
+        let (parts, slender): (Vec<Part>, Vec<Part>) =
+            all.iter().partition(|p| p.thickness() >= LINE_DIAMETER);
+        let lines = slender
+            .iter()
+            .flat_map(|part| part.line_elements(&all, spacing))
+            .collect();
         let mut points = Vec::new();
         let mut areas = Vec::new();
         for (i, part) in parts.iter().enumerate() {
@@ -138,8 +157,7 @@ impl Surface {
         let (volume, yaw_moment) = integrate_volume(&parts, dims);
         let balls = parts.iter().map(Part::bounding_ball).collect();
         Self::finish(
-            points,
-            areas,
+            (points, areas, lines),
             volume,
             yaw_moment,
             Shape::Union { parts, balls },
@@ -147,21 +165,34 @@ impl Surface {
     }
 
     fn finish(
-        points: Vec<[f64; 3]>,
-        areas: Vec<f64>,
+        (points, areas, lines): (Vec<[f64; 3]>, Vec<f64>, Vec<LineElement>),
         volume: f64,
         yaw_moment: f64,
         shape: Shape,
     ) -> Self {
-        let horizontal_extent = points.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max);
-        let vertical_extent = points
+        // a line element's ends, widened by its radius
+        let ends: Vec<([f64; 3], f64)> = lines
             .iter()
-            .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], p| {
-                [lo.min(p[2]), hi.max(p[2])]
+            .flat_map(|l| {
+                let h = l.axis.map(|c| 0.5 * l.length * c);
+                let r = 0.5 * l.diameter;
+                [(add(l.centre, h), r), (sub(l.centre, h), r)]
+            })
+            .chain(points.iter().map(|p| (*p, 0.0)))
+            .collect();
+        let horizontal_extent = ends
+            .iter()
+            .map(|(p, r)| p[0].hypot(p[1]) + r)
+            .fold(0.0, f64::max);
+        let vertical_extent = ends
+            .iter()
+            .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], (p, r)| {
+                [lo.min(p[2] - r), hi.max(p[2] + r)]
             });
         Self {
             points,
             areas,
+            lines,
             volume,
             yaw_moment,
             horizontal_extent,
@@ -253,8 +284,7 @@ impl Surface {
     /// normal, each keeping its area: the diffuse interface of the immersed boundary makes the
     /// forced body thicker than its markers (by about `lbm::cases::IB_WALL_OFFSET` cells,
     /// measured with three forcing passes), so retracted markers put the hydrodynamic surface
-    /// back on the solid's. A part thinner than `2 depth` (a leg on a coarse grid) collapses onto its axis:
-    /// no retraction can make it thinner than the kernel. Volume, yaw moment and the signed
+    /// back on the solid's. A part thinner than `2 depth` collapses onto its axis. Volume, yaw moment and the signed
     /// distance stay those of the solid.
     pub fn retracted(&self, depth: f64) -> Self {
         let mut out = self.clone();
@@ -289,6 +319,10 @@ impl Surface {
         let mut out = self.clone();
         for p in &mut out.points {
             *p = rotate_z(*p, angle);
+        }
+        for l in &mut out.lines {
+            l.centre = rotate_z(l.centre, angle);
+            l.axis = rotate_z(l.axis, angle);
         }
         out.turn += angle;
         out
@@ -349,6 +383,10 @@ fn parts(d: &RobotDimensions) -> Vec<Part> {
     parts
 }
 
+fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
@@ -386,6 +424,31 @@ fn basis(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
 }
 
 impl Part {
+    /// The part's smallest dimension across, m: the dome's height, a cylinder's diameter.
+    fn thickness(&self) -> f64 {
+        match *self {
+            Part::Dome { r } => r,
+            Part::Cylinder { r, .. } => 2.0 * r,
+        }
+    }
+
+    /// A cylinder as line elements at most `spacing` long ([`line_drag::cylinder_elements`]):
+    /// covered where it lies inside another part of `all`, attached at an end inside or on
+    /// another part; the dome is never a line.
+    fn line_elements(&self, all: &[Part], spacing: f64) -> Vec<LineElement> {
+        let Part::Cylinder { a, b, r } = *self else {
+            return Vec::new();
+        };
+        let others = || all.iter().filter(|p| *p != self);
+        line_drag::cylinder_elements(
+            [a, b],
+            r,
+            spacing,
+            |x| others().any(|p| p.contains_strictly(x, 0.0)),
+            |end| others().any(|p| p.signed_distance(end) <= 1e-9),
+        )
+    }
+
     fn signed_distance(&self, x: [f64; 3]) -> f64 {
         match *self {
             Part::Dome { r } => (norm(x) - r).max(-x[2]),
@@ -617,47 +680,24 @@ mod tests {
         assert!((s.yaw_moment - 0.4 * s.volume * 0.0225).abs() < 1e-15);
     }
 
+    /// The markers close the dome (the parts thinner than `LINE_DIAMETER` are line elements,
+    /// `line_drag`'s tests): half ball's volume and area, no marker inside, and the extents
+    /// reach the housings' outer corners.
     #[test]
-    fn robot_area_and_volume_match_the_parts_analytically() {
+    fn robot_markers_close_the_dome_and_the_extents_reach_the_housings() {
         let d = RobotDimensions::default();
         let s = Surface::robot(&d, 0.01);
-        // Volume: half ball plus housings plus the legs outside them (a leg lies in its
-        // housing's cross-section plane, so one housing radius of it is inside); what is
-        // left is the leg-end overlap and the 2.5 mm grid, well below 0.5 %.
-        let leg_len = {
-            let dr = d.housing_reach - d.leg_root_radius;
-            dr.hypot(d.housing_height)
-        };
         let half_ball = 2.0 / 3.0 * PI * d.shell_radius.powi(3);
-        let legs = 4.0 * PI * d.leg_radius.powi(2) * (leg_len - d.housing_radius);
-        let housings = 4.0 * PI * d.housing_radius.powi(2) * d.housing_length;
-        let parts_volume = half_ball + legs + housings;
-        assert!(
-            (s.volume / parts_volume - 1.0).abs() < 0.005,
-            "{} vs {parts_volume}",
-            s.volume
-        );
-        // Area: the outer surface is at most the parts' total and loses only the overlaps.
+        assert!((s.volume / half_ball - 1.0).abs() < 0.005, "{}", s.volume);
         let dome = 3.0 * PI * d.shell_radius.powi(2);
-        let leg_area = 4.0 * 2.0 * PI * d.leg_radius * leg_len;
-        let housing_area = 4.0
-            * (2.0 * PI * d.housing_radius * d.housing_length
-                + 2.0 * PI * d.housing_radius.powi(2));
-        let total = dome + leg_area + housing_area;
-        assert!(
-            s.area() < total && s.area() > 0.93 * total,
-            "{} vs {total}",
-            s.area()
-        );
-        // no marker strictly inside the body
-        let parts = parts(&d);
+        assert!((s.area() / dome - 1.0).abs() < 0.005, "{}", s.area());
         for p in &s.points {
-            assert!(!parts.iter().any(|q| q.contains_strictly(*p, 1e-6)));
+            assert!(!Part::Dome { r: d.shell_radius }.contains_strictly(*p, 1e-6));
         }
         let reach = (d.housing_reach + d.housing_radius).hypot(0.5 * d.housing_length);
         assert!(
             (s.horizontal_extent - reach).abs() < 0.005,
-            "{} vs {reach}",
+            "{}",
             s.horizontal_extent
         );
         assert!((s.vertical_extent[0] + 0.1).abs() < 1e-3);
@@ -691,8 +731,7 @@ mod tests {
     }
 
     /// Retracted markers sit `depth` inside the solid (all of them at least that far, nine in
-    /// ten exactly: the rest are where two parts meet), keep their areas and the solid's
-    /// volume; a leg thinner than twice the depth collapses onto its axis.
+    /// ten exactly: the rest are on the dome's rim), keep their areas and the solid's volume.
     #[test]
     fn retracted_markers_sit_the_depth_inside_the_solid() {
         let sphere = Surface::sphere(0.15, 0.02).retracted(0.01);
@@ -717,14 +756,6 @@ mod tests {
             "{exact} of {}",
             s.points.len()
         );
-        // deeper than the legs' 15 mm radius: their markers lie on the axes, at -15 mm
-        let deep = nominal.retracted(0.02);
-        let on_axis = deep
-            .points
-            .iter()
-            .filter(|p| (deep.signed_distance(**p) + d.leg_radius).abs() < 1e-9)
-            .count();
-        assert!(on_axis > 100, "{on_axis}");
     }
 
     #[test]

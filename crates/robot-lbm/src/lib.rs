@@ -3,6 +3,7 @@
 //!
 //! - [`geometry`]: the robot's marker surface (hemispherical shell, propeller housings) and
 //!   test bodies, with the signed distance used for the enclosed fluid.
+//! - [`line_drag`]: the parts too thin to resolve (legs, housings) as drag line elements.
 //! - [`rigid_body`]: the 3-DOF Newton-Euler coupling of a marker surface to the fluid
 //!   (implicit in the immersed-boundary force, with the enclosed fluid's momentum).
 //! - [`numerical_body`]: the settings the tunnel and the plant share (lattice speed, water,
@@ -15,6 +16,7 @@
 #![forbid(unsafe_code)]
 
 pub mod geometry;
+pub mod line_drag;
 pub mod numerical_body;
 pub mod plant;
 pub mod rigid_body;

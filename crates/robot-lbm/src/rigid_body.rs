@@ -20,8 +20,9 @@
 //!
 //! # Why it is implicit in F_IB and uses the lattice's P_V (the density ratio)
 //!
-//! The robot is lighter than the fluid it encloses: 6.7 kg against ρV = 8.2 kg for
-//! [`Surface::robot`], **density ratio m/ρV = 0.82**. The usual rigid approximation
+//! The robot is lighter than the fluid it encloses: 6.7 kg against ρV = 7.07 kg for the dome
+//! of [`Surface::robot`] (its legs and housings are line elements, [`crate::line_drag`];
+//! with them resolved, 8.2 kg), **density ratio m/ρV = 0.95** (0.82). The usual rigid approximation
 //! `dP_V/dt ≈ ρV q̇` moves `ρV` to the left, `(m - ρV) q̇ = …`, a negative mass, and the
 //! coupling diverges (explicitly for m/ρV below ≈ 1.2; we saw it diverge at 0.82 even with
 //! the implicit IB force below). Instead:
@@ -52,8 +53,8 @@
 //! Why two steps: the one-step difference `P_V^n - P_V^{n-1}` feeds back at the period-two
 //! (Nyquist) frequency, where the lattice's enclosed fluid answers the forcing late (pressure
 //! crosses the body at the lattice sound speed in several steps). The robot's enclosed fluid
-//! has a yaw inertia `ρJ` = 0.105 kg·m², against the body's 0.0603 (yaw density ratio 0.57,
-//! the housings at 0.2 m carry a third of it): with the one-step difference its yaw and sway
+//! had a yaw inertia `ρJ` = 0.105 kg·m² with resolved housings, against the body's 0.0603
+//! (yaw density ratio 0.57; the dome alone encloses 0.064): with the one-step difference its yaw and sway
 //! rattled at ±0.44 rad/s from step to step (bounded, so it looked like noise), and the
 //! energy that radiated doubled the drag the free robot felt at 0.05 m/s. The centred
 //! difference is the same rate for anything slower than a few steps and is blind to the
@@ -150,6 +151,7 @@ use nalgebra::{Matrix3, Vector3};
 use robot::RobotError;
 
 use crate::geometry::Surface;
+use crate::line_drag::LineDrag;
 use crate::numerical_body::FORCING;
 use crate::Error;
 
@@ -221,8 +223,10 @@ impl BodyState {
 pub struct StepLoads {
     /// The immersed-boundary reaction the solver returned.
     pub immersed_boundary: [f64; 3],
-    /// The hydrodynamic load on the body: the reaction plus the enclosed-fluid correction and
-    /// the excess given back.
+    /// The drag of the line elements ([`crate::line_drag`]).
+    pub line_drag: [f64; 3],
+    /// The hydrodynamic load on the body: the reaction and the line drag plus the
+    /// enclosed-fluid correction and the excess given back.
     pub hydrodynamic: [f64; 3],
 }
 
@@ -250,6 +254,7 @@ pub struct RigidBody {
     inertia: Inertia,
     ib: ImmersedBoundary,
     markers: Markers,
+    lines: LineDrag,
     /// The nodes that may lie inside the body, and the pose they were found at.
     candidates: Candidates,
     /// The lattice's excess inertia `[M_x, M_y, I_x]` given back ([`Self::set_carried_excess`]).
@@ -291,6 +296,7 @@ impl RigidBody {
             surface,
             inertia,
             ib: ImmersedBoundary::new(FORCING.passes, FORCING_GAIN)?,
+            lines: LineDrag::default(),
             candidates: Candidates::default(),
             excess: Vector3::zeros(),
         })
@@ -333,7 +339,8 @@ impl RigidBody {
     }
 
     /// Holds the body at its pose, moving with its present velocity (a towed or fixed body),
-    /// forces the fluid for its next step and returns the IB reaction `[F_x, F_y, N]`.
+    /// forces the fluid for its next step and returns the IB reaction plus the line elements'
+    /// drag, `[F_x, F_y, N]`.
     pub fn hold<R: Real>(
         &mut self,
         fluid: &mut Fluid<R>,
@@ -341,8 +348,14 @@ impl RigidBody {
     ) -> Result<[f64; 3], Error> {
         self.place(state);
         self.set_marker_velocities(state, state.velocity);
+        self.lines.gather(fluid, &self.surface.lines, state)?;
         let load = self.ib.apply(fluid, &self.markers, state.position)?;
-        Ok([load.force[0], load.force[1], load.torque[2]])
+        let drag = self.lines.spread(fluid, state.velocity)?;
+        Ok([
+            load.force[0] + drag[0],
+            load.force[1] + drag[1],
+            load.torque[2] + drag[2],
+        ])
     }
 
     /// One coupled lattice step under the thrust `[T_x, T_y, N]` (fluid frame): solves the
@@ -372,8 +385,11 @@ impl RigidBody {
         let dt = units.dt;
         self.place(state);
         self.ib.gather(fluid, &self.markers)?;
+        self.lines.gather(fluid, &self.surface.lines, state)?;
         enter(Phase::Coupling);
         let (k, a) = self.linear_response(fluid, state)?;
+        let (k_lines, a_lines) = self.lines.linear_response();
+        let (k, a) = (k + k_lines, a + a_lines);
         self.refresh_candidates(units.dx, fluid.size(), state);
         let enclosed =
             Vector3::from(self.enclosed_sum(fluid, state, self.candidates.nodes.iter().copied()));
@@ -427,6 +443,7 @@ impl RigidBody {
         self.set_marker_velocities(state, q);
         enter(Phase::Forcing);
         let load = self.ib.force(fluid, &self.markers, state.position)?;
+        let line_drag = self.lines.spread(fluid, q)?;
         enter(Phase::Fluid);
         fluid.step()?;
         enter(Phase::Body);
@@ -441,8 +458,9 @@ impl RigidBody {
         state.carried_velocity = Some((w + relative.component_mul(&filter)).into());
         Ok(StepLoads {
             immersed_boundary: reaction,
+            line_drag,
             hydrodynamic: core::array::from_fn(|i| {
-                reaction[i] + correction[i] / dt + given_back[i]
+                reaction[i] + line_drag[i] + correction[i] / dt + given_back[i]
             }),
         })
     }

@@ -162,11 +162,11 @@ fn the_acceptance_cases_run_at_the_ci_grid() {
     let angle = drift.y.atan2(drift.x) - current.y.atan2(current.x);
     let speed = drift.x.hypot(drift.y) / current.norm() - 1.0;
     assert!(angle.abs() < 0.01 && speed.abs() < 0.03, "{drift:?}");
-    // the pushed robot runs where the towed drag of this grid balances the thrust: b = 171.2
-    // N s²/m² at Δx = 0.1 m (the coarse grid study, `cfd characterize`), 0.0729 m/s; measured
-    // 0.0700
+    // the pushed robot runs where the towed drag of this grid balances the thrust: b = 66.63
+    // N s²/m² at Δx = 0.1 m (the coarse grid study, `cfd characterize`), 0.1169 m/s; measured
+    // 0.1135 (legs and housings as markers, TRT + LES: b 171.2, 0.0729 against 0.0700)
     let surge = (pushed.eta().x - p.x) / 10.0;
-    let towed = (0.91f64 / 171.2).sqrt();
+    let towed = (0.91f64 / 66.63).sqrt();
     assert!(
         (surge / towed - 1.0).abs() < 0.05,
         "{surge} m/s against {towed}"

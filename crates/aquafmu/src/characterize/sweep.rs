@@ -469,12 +469,12 @@ mod tests {
     use crate::cfd::gci;
     use robot_lbm::tunnel::{heading_for, surge_damping, Tunnel};
 
-    /// A coarse version of the committed grid study (`results/characterize/converge/`, same
-    /// tunnel, forcing, travel and speeds) on Δx = 0.1, 0.07, 0.05 m: b falls with the grid, and
-    /// the apparent order is that of grids outside the asymptotic range (measured with the
-    /// BGK + LES collision: b 160.4, 90.3, 60.05, p 2.25; the committed study, with the former
-    /// TRT + LES: 171.2, 101.8, 62.72, p 1.48; the robot is 3 cells across at 0.1 m, its
-    /// housings less than one).
+    /// A coarse version of the committed grid study (`results/characterize/lines/`, same
+    /// tunnel, forcing, line elements, travel and speeds) on Δx = 0.1, 0.07, 0.05 m: b falls
+    /// with the grid, the 0.05 m grid reproduces the study's 32.64, and the apparent order is
+    /// that of grids outside the asymptotic range (measured: b 66.63, 45.03, 32.64, p 1.43; the
+    /// dome is 3 cells across at 0.1 m; with the legs and housings as markers 160.4, 90.3,
+    /// 60.05, p 2.25).
     #[test]
     fn coarse_robot_grid_study_converges_from_above() {
         let b_by_dx: Vec<(f64, f64)> = [0.1, 0.07, 0.05]
@@ -491,10 +491,10 @@ mod tests {
             .collect();
         let b: Vec<f64> = b_by_dx.iter().map(|p| p.1).collect();
         assert!(b[0] > b[1] && b[1] > b[2], "b per grid {b:?}");
-        assert!((b[2] / 60.05 - 1.0).abs() < 0.01, "b at 0.05 m {}", b[2]);
+        assert!((b[2] / 32.64 - 1.0).abs() < 0.01, "b at 0.05 m {}", b[2]);
         let study = gci::three_grid(&b_by_dx).unwrap();
         assert!(
-            (1.95..2.55).contains(&study.observed_order),
+            (1.2..1.7).contains(&study.observed_order),
             "order {} (b {b:?})",
             study.observed_order
         );

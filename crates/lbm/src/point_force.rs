@@ -1,0 +1,195 @@
+//! Regularised point forces: the fluid velocity sampled at points with Peskin's 4-point kernel
+//! and point forces spread back with the same kernel (Guo forcing, as the immersed boundary
+//! spreads its force), for bodies too thin to resolve (Morison-type line elements, point
+//! particles) whose force comes from a drag law instead of a no-slip condition.
+//!
+//! A step is [`PointForces::sample`] (the kernels of the points and the velocity there) then
+//! [`PointForces::spread`] (the forces the points exert on the fluid, added to its force
+//! field for the next step). Nodes outside a non-periodic face or in a solid are left out of
+//! both (the points of a body in open water never reach them).
+
+use crate::fluid::Fluid;
+use crate::ibm::{peskin4, resolve};
+use crate::{LbmError, Real};
+
+/// One point's 4×4×4 support: first node (raw lattice coordinates) and 1-D weights per axis.
+#[derive(Debug, Clone, Copy)]
+struct Support {
+    base: [i64; 3],
+    weights: [[f64; 4]; 3],
+}
+
+impl Support {
+    fn new(x: [f64; 3], dx: f64) -> Self {
+        let xl = x.map(|c| c / dx);
+        let base = xl.map(|c| c.floor() as i64 - 1);
+        let weights = core::array::from_fn(|a| {
+            core::array::from_fn(|j| peskin4((base[a] + j as i64) as f64 - xl[a]))
+        });
+        Self { base, weights }
+    }
+
+    /// `(cell, weight)` of the support's existing fluid nodes with a non-zero weight.
+    fn nodes<'a, R: Real>(
+        &'a self,
+        fluid: &'a Fluid<R>,
+    ) -> impl Iterator<Item = ([usize; 3], f64)> + 'a {
+        let (size, faces) = (fluid.size(), fluid.config().faces);
+        (0..64).filter_map(move |i| {
+            let (x, y, z) = (i % 4, (i / 4) % 4, i / 16);
+            let w = self.weights[0][x] * self.weights[1][y] * self.weights[2][z];
+            let raw = [
+                self.base[0] + x as i64,
+                self.base[1] + y as i64,
+                self.base[2] + z as i64,
+            ];
+            resolve(raw, size, &faces)
+                .filter(|&cell| w != 0.0 && !fluid.is_solid(cell))
+                .map(|cell| (cell, w))
+        })
+    }
+}
+
+/// Samples the fluid at points and spreads point forces there; scratch reused between steps.
+#[derive(Debug, Clone, Default)]
+pub struct PointForces {
+    supports: Vec<Support>,
+    velocities: Vec<[f64; 3]>,
+    sampled_step: Option<u64>,
+}
+
+impl PointForces {
+    /// The fluid velocity [m/s] at each point [m]: `u = (Σ c f + F/2) / ρ` with the body
+    /// force and the force already in the field (the immersed boundary's unforced velocity),
+    /// interpolated with Peskin's 4-point kernel.
+    pub fn sample<R: Real>(
+        &mut self,
+        fluid: &Fluid<R>,
+        points: &[[f64; 3]],
+    ) -> Result<&[[f64; 3]], LbmError> {
+        let units = *fluid.units();
+        let body = fluid.body_lattice();
+        self.supports.clear();
+        self.velocities.clear();
+        for (k, x) in points.iter().enumerate() {
+            if x.iter().any(|c| !c.is_finite()) {
+                return Err(LbmError::InvalidParameter(format!(
+                    "point {k} has a non-finite position {x:?}"
+                )));
+            }
+            let support = Support::new(*x, units.dx);
+            let mut u = [0.0; 3];
+            for (cell, w) in support.nodes(fluid) {
+                let (rho, j) = fluid.lattice_moments(cell);
+                let f = fluid.force_lattice(cell);
+                for a in 0..3 {
+                    u[a] += w * (j[a] + 0.5 * (body[a] + f[a])) / rho;
+                }
+            }
+            self.supports.push(support);
+            self.velocities.push(u.map(|v| units.velocity_to_si(v)));
+        }
+        self.sampled_step = Some(fluid.steps());
+        Ok(&self.velocities)
+    }
+
+    /// Adds the forces [N] the points exert on the fluid (one per point of the last
+    /// [`Self::sample`], on the same lattice step) to the fluid's force field.
+    pub fn spread<R: Real>(
+        &mut self,
+        fluid: &mut Fluid<R>,
+        forces: &[[f64; 3]],
+    ) -> Result<(), LbmError> {
+        if self.sampled_step != Some(fluid.steps()) || forces.len() != self.supports.len() {
+            return Err(LbmError::InvalidParameter(format!(
+                "point forces: {} forces for the {} points of a sample on this lattice step",
+                forces.len(),
+                self.supports.len()
+            )));
+        }
+        self.sampled_step = None;
+        let to_lattice = 1.0 / fluid.units().force_to_si(1.0);
+        for (support, force) in self.supports.iter().zip(forces) {
+            let nodes: Vec<([usize; 3], f64)> = support.nodes(fluid).collect();
+            for (cell, w) in nodes {
+                fluid.add_force_lattice(cell, force.map(|c| c * w * to_lattice));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fluid::Boundary;
+    use crate::{Collision, FluidConfig, PhysicalParams, Units};
+
+    fn periodic_box(u: [f64; 3]) -> Fluid<f64> {
+        let units = Units::new(PhysicalParams {
+            viscosity: 1e-3,
+            density: 1000.0,
+            dx: 0.01,
+            max_velocity: 0.2,
+            max_lattice_velocity: 0.05,
+        })
+        .unwrap();
+        let mut fluid = Fluid::new(FluidConfig {
+            size: [12, 10, 8],
+            units,
+            collision: Collision::BGK,
+            faces: [Boundary::Periodic; 6],
+            body_force: [0.0; 3],
+            mach_limit: 0.5,
+        })
+        .unwrap();
+        fluid.initialise(|_| u);
+        fluid
+    }
+
+    /// A uniform stream is sampled exactly (partition of unity, also across a periodic face),
+    /// and a spread force changes the fluid's momentum by exactly its impulse per step.
+    #[test]
+    fn samples_a_stream_and_spreads_the_impulse() {
+        let u = [0.1, -0.03, 0.02];
+        let mut fluid = periodic_box(u);
+        let points = [[0.053, 0.047, 0.031], [0.001, 0.099, 0.079]];
+        let mut forces = PointForces::default();
+        for v in forces.sample(&fluid, &points).unwrap() {
+            for a in 0..3 {
+                assert!((v[a] - u[a]).abs() < 1e-12, "{v:?}");
+            }
+        }
+        assert!(forces.spread(&mut fluid, &[[0.0; 3]]).is_err(), "count");
+        let f = [[2e-3, 0.0, -1e-3], [0.0, 1e-3, 0.0]];
+        let momentum = |fluid: &Fluid<f64>| -> [f64; 3] {
+            let (units, size) = (*fluid.units(), fluid.size());
+            let mut p = [0.0; 3];
+            for z in 0..size[2] {
+                for y in 0..size[1] {
+                    for x in 0..size[0] {
+                        let m = fluid.moments([x, y, z]);
+                        for a in 0..3 {
+                            p[a] += m.density * m.velocity[a] * units.dx.powi(3);
+                        }
+                    }
+                }
+            }
+            p
+        };
+        let before = momentum(&fluid);
+        forces.spread(&mut fluid, &f).unwrap();
+        assert!(forces.spread(&mut fluid, &f).is_err(), "spread twice");
+        let dt = fluid.units().dt;
+        fluid.step().unwrap();
+        let after = momentum(&fluid);
+        for a in 0..3 {
+            let impulse = (f[0][a] + f[1][a]) * dt;
+            assert!(
+                (after[a] - before[a] - impulse).abs() < 1e-9 * impulse.abs().max(1e-12) + 1e-15,
+                "axis {a}: {} against {impulse}",
+                after[a] - before[a]
+            );
+        }
+    }
+}
