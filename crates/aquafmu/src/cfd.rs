@@ -111,17 +111,19 @@ pub struct BodyArgs {
     /// Collision operator.
     #[arg(long, value_enum, default_value_t = OperatorArg::Bgk)]
     pub operator: OperatorArg,
-    /// Smagorinsky constant C_s of a subgrid model on top of the operator (none by default).
+    /// Smagorinsky constant C_s of the subgrid model on top of the operator (default: every
+    /// body case's, `lbm::cases::COLLISION`, 0.16; 0 = no subgrid model).
     #[arg(long)]
     pub smagorinsky: Option<f64>,
-    /// Storage precision.
-    #[arg(long, value_enum, default_value_t = PrecisionArg::F64)]
+    /// Storage precision (the plant's f32 by default).
+    #[arg(long, value_enum, default_value_t = PrecisionArg::F32)]
     pub precision: PrecisionArg,
-    /// Multi-direct-forcing iterations per step.
-    #[arg(long, default_value_t = 3)]
+    /// Multi-direct-forcing iterations per step (default: every body case's,
+    /// `lbm::cases::FORCING_PASSES`).
+    #[arg(long, default_value_t = cases::FORCING_PASSES)]
     pub mdf: usize,
     /// Marker spacing in lattice cells.
-    #[arg(long, default_value_t = 0.8)]
+    #[arg(long, default_value_t = cases::MARKER_SPACING)]
     pub marker_spacing: f64,
     /// Thickness of the absorbing layers at the outlet and side walls, in diameters (0 = none).
     #[arg(long, default_value_t = 2.0)]
@@ -315,7 +317,7 @@ fn body_flow(shape: Shape, args: &BodyArgs) -> BodyFlow {
     case.upstream = args.upstream.unwrap_or(case.upstream);
     case.span = args.span;
     case.time = args.time.unwrap_or(case.time);
-    case.collision = match (args.operator, args.smagorinsky) {
+    case.collision = match (args.operator, smagorinsky(args)) {
         (OperatorArg::Bgk, None) => Collision::BGK,
         (OperatorArg::Trt, None) => Collision::TRT,
         (OperatorArg::Bgk, Some(c_s)) => Collision::bgk_les(c_s),
@@ -326,6 +328,15 @@ fn body_flow(shape: Shape, args: &BodyArgs) -> BodyFlow {
     case.sponge = args.sponge;
     case.retraction = args.retraction.unwrap_or(case.retraction);
     case
+}
+
+/// The Smagorinsky constant `args` ask for: every body case's unless given, none if 0.
+fn smagorinsky(args: &BodyArgs) -> Option<f64> {
+    match args.smagorinsky {
+        None => cases::COLLISION.smagorinsky,
+        Some(0.0) => None,
+        given => given,
+    }
 }
 
 /// Runs one cylinder or sphere case as `args` say (checked by the caller with
@@ -411,7 +422,7 @@ fn simulate<R: Real>(case: &BodyFlow, args: &BodyArgs) -> anyhow::Result<BodyRep
         sponge: case.sponge,
         tau: fluid.tau(),
         operator: args.operator,
-        smagorinsky: args.smagorinsky,
+        smagorinsky: smagorinsky(args),
         precision: args.precision,
         time_d_over_u: fluid.time(),
         steps: fluid.steps(),

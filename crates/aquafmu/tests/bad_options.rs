@@ -73,6 +73,10 @@ fn each_bad_option_of_the_issue_gets_one_clear_refusal() {
                 "100",
                 "--d-cells",
                 "40",
+                "--width",
+                "6",
+                "--precision",
+                "f64",
                 "--max-memory",
                 "1",
             ],
@@ -117,7 +121,8 @@ fn each_bad_option_of_the_issue_gets_one_clear_refusal() {
 
 #[test]
 fn the_issues_abort_is_refused_before_allocating_with_its_figures() {
-    // The issue's abort: 960 x 480 x 480 cells in f64, 39 GB.
+    // The issue's abort: 960 x 480 x 480 cells in f64, 39 GB (the sphere's box was 6 D wide
+    // and f64 the default then).
     let (code, stderr) = aquafmu(&[
         "cfd",
         "sphere",
@@ -125,6 +130,10 @@ fn the_issues_abort_is_refused_before_allocating_with_its_figures() {
         "100",
         "--d-cells",
         "80",
+        "--width",
+        "6",
+        "--precision",
+        "f64",
         "--max-memory",
         "24",
     ]);

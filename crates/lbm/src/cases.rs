@@ -20,6 +20,17 @@ use crate::{
     Real, Units,
 };
 
+/// Faces of a channel between no-slip walls across y (half-way bounce-back), periodic along x
+/// and z.
+pub const CHANNEL_FACES: [Boundary; 6] = [
+    Boundary::Periodic,
+    Boundary::Periodic,
+    Boundary::NoSlip,
+    Boundary::NoSlip,
+    Boundary::Periodic,
+    Boundary::Periodic,
+];
+
 /// Relative L2 error of body-force Poiseuille flow with `cells` across the channel
 /// (BGK, τ = 0.9 at every resolution: diffusive scaling).
 pub fn poiseuille_error<R: Real>(cells: usize, collision: Collision) -> Result<f64, LbmError> {
@@ -38,14 +49,7 @@ pub fn poiseuille_error<R: Real>(cells: usize, collision: Collision) -> Result<f
         size: [12, cells, 1],
         units,
         collision,
-        faces: [
-            Boundary::Periodic,
-            Boundary::Periodic,
-            Boundary::NoSlip,
-            Boundary::NoSlip,
-            Boundary::Periodic,
-            Boundary::Periodic,
-        ],
+        faces: CHANNEL_FACES,
         body_force: [1000.0 * accel, 0.0, 0.0],
         mach_limit: 0.5,
     })?;
@@ -64,6 +68,21 @@ pub fn poiseuille_error<R: Real>(cells: usize, collision: Collision) -> Result<f
     }
     Ok((num / den).sqrt())
 }
+
+/// The collision of every body case, the validation cases here as the robot's towing tunnel and
+/// free-running plant (`robot_lbm::numerical_body`): BGK with the Smagorinsky model,
+/// C_s = 0.16. The plant needs the model (water's τ − 1/2 ≈ 1e-5); in a flow the grid resolves
+/// its viscosity is the molecular one (see [`crate::collision`]), so the validation cases run
+/// plain BGK where they are resolved.
+pub const COLLISION: Collision = Collision::bgk_les(0.16);
+
+/// Direct-forcing passes per step of every body case (one: with three a released sphere ran
+/// 10-12 % faster than its towed drag predicts, `robot_lbm`'s `tests/released_sphere.rs`;
+/// on the validation cases three passes change C_d by 0.7-0.8 %, `results/cfd/README.md`).
+pub const FORCING_PASSES: usize = 1;
+
+/// Marker spacing of every body case, in cells.
+pub const MARKER_SPACING: f64 = 0.8;
 
 /// Hydrodynamic offset of the surface of a closed body (fluid outside, at rest inside) with
 /// Peskin's 4-point kernel and multi-direct forcing, in cells: a shear flow over a plane of
@@ -128,7 +147,10 @@ pub struct BodyFlow {
 }
 
 impl BodyFlow {
-    /// Defaults: cylinder 30 D × 20 D (blockage 5 %), sphere 12 D × 6 D × 6 D (2.2 %).
+    /// Defaults: cylinder 30 D × 20 D (blockage 5 %), sphere 12 D × 10 D × 10 D (0.79 %; the
+    /// 6 D box's free-slip walls added 1.5 % to C_d at Re 50, and taken as linear in the
+    /// blockage these add about 1 %: `results/cfd/sphere_re50_box/`), inlets 10 D and 4 D
+    /// upstream; [`COLLISION`], [`FORCING_PASSES`] and [`MARKER_SPACING`] for every body.
     pub fn new(shape: Shape, re: f64) -> Self {
         let cylinder = shape == Shape::Cylinder;
         Self {
@@ -137,7 +159,7 @@ impl BodyFlow {
             d_cells: if cylinder { 20 } else { 12 },
             u_lattice: 0.1,
             length: if cylinder { 30.0 } else { 12.0 },
-            width: if cylinder { 20.0 } else { 6.0 },
+            width: if cylinder { 20.0 } else { 10.0 },
             upstream: if cylinder { 10.0 } else { 4.0 },
             span: 2,
             time: if cylinder && re > 47.0 {
@@ -147,9 +169,9 @@ impl BodyFlow {
             } else {
                 60.0
             },
-            collision: Collision::BGK,
-            mdf: 3,
-            marker_spacing: 0.8,
+            collision: COLLISION,
+            mdf: FORCING_PASSES,
+            marker_spacing: MARKER_SPACING,
             sponge: 2.0,
             retraction: IB_WALL_OFFSET,
         }

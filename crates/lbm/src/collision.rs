@@ -15,10 +15,15 @@
 //! with the velocity `u = (Σ c_i f_i + F/2)/ρ` (Eq. 16).
 //!
 //! Smagorinsky LES: the strain rate is local in LBM, `Π^neq = Σ c_i c_i (g_i - g_i^eq)`,
-//! `Q = √(Π^neq : Π^neq)`, and the total relaxation time solves
-//! `τ = τ₀ + 3 (C_s Δx)² |S|` with `|S| = 3 Q / (√2 ρ τ)`:
-//! `τ = (τ₀ + √(τ₀² + 18 √2 C_s² Q / ρ)) / 2` (Hou et al. 1996). The forcing's contribution to
-//! `Π^neq` is neglected (it is second order in the force).
+//! `Q = √(Π^neq : Π^neq)`, `|S| = 3 Q / (√2 ρ τ)` (Hou et al. 1996). The viscosity is the larger
+//! of the molecular one and Smagorinsky's `(C_s Δx)² |S|`, not their sum: the eddy viscosity
+//! stands for the dissipation of the scales the grid does not resolve, and where it is below
+//! the molecular viscosity the grid resolves the flow down to its dissipative scales (a
+//! laminar boundary layer at a validation case's τ ≈ 0.54 got a tenth of ν more with the sum,
+//! +3.8 % on a sphere's drag), while at water's τ − 1/2 ≈ 1e-5 it is the sum to within 1e-5
+//! in τ. So `τ = max(τ₀, τ_S)` where `τ_S = 1/2 + 3 (C_s Δx)² |S|` solves
+//! `τ_S = (1/2 + √(1/4 + 18 √2 C_s² Q / ρ)) / 2`. The forcing's contribution to `Π^neq` is
+//! neglected (it is second order in the force).
 
 use pulp::Simd;
 
@@ -59,7 +64,7 @@ impl Collision {
     };
 
     /// BGK with the Smagorinsky model.
-    pub fn bgk_les(c_s: f64) -> Self {
+    pub const fn bgk_les(c_s: f64) -> Self {
         Self {
             operator: Operator::Bgk,
             smagorinsky: Some(c_s),
@@ -338,11 +343,9 @@ pub(crate) fn collide<R: Real, S: Simd, const TRT: bool, const LES: bool, const 
         let pyz = s[7] - s[8];
         let off = pxy.mul_add(pxy, pxz.mul_add(pxz, pyz * pyz));
         let pp = pxx.mul_add(pxx, pyy.mul_add(pyy, pzz.mul_add(pzz, off + off)));
-        let q = (pp.sqrt() * inv_rho).mul_add(
-            one.constant(k.les_coefficient),
-            one.constant(k.tau0 * k.tau0),
-        );
-        let tau = (q.sqrt() + k.tau0) * half;
+        let q = (pp.sqrt() * inv_rho)
+            .mul_add(one.constant(k.les_coefficient), one.constant(R::of(0.25)));
+        let tau = ((q.sqrt() + half) * half).max(one.constant(k.tau0));
         let op = one / tau;
         let om = if TRT {
             one / (one.constant(k.magic) / (tau - half) + half)

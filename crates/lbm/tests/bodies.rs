@@ -10,7 +10,10 @@
 //! the shedding cylinder in a small channel (16 D × 12 D, blockage 8 %) where only its Strouhal
 //! number is close to the unbounded flow's. The lift amplitude and the wake length need D ≈ 20
 //! (see `results/cfd/README.md`); here the wake length is only required to be short of the
-//! literature's by the coarse grid's measured amount.
+//! literature's by the coarse grid's measured amount. The cases run the defaults, the plant's
+//! numerics (one forcing pass, f32, the Smagorinsky model, which vanishes where the grid resolves
+//! the flow); the committed grid studies quoted below had three passes and f64, which the single
+//! default runs put 0.7-0.8 % lower (`results/cfd/README.md`).
 
 use lbm::cases::{run_body_flow, BodyFlow, Shape};
 

@@ -20,8 +20,9 @@ pub const WATER_VISCOSITY: f64 = 1e-6;
 /// Density of water, kg/m³.
 pub const WATER_DENSITY: f64 = 1000.0;
 
-/// The collision model for the robot's Reynolds numbers (3·10⁴-10⁵): BGK with the
-/// Smagorinsky model, C_s = 0.16 (plain BGK is unstable at any affordable grid there).
+/// The collision model for the robot's Reynolds numbers (3·10⁴-10⁵), every body case's
+/// ([`lbm::cases::COLLISION`]): BGK with the Smagorinsky model, C_s = 0.16 (plain BGK is
+/// unstable at any affordable grid there).
 ///
 /// Not TRT: water's viscosity puts τ⁺ − 1/2 at about 1e-5, where TRT with any fixed magic
 /// number (3/16, 1/4, 1/12) is linearly unstable in a uniform current oblique to the lattice's
@@ -31,7 +32,7 @@ pub const WATER_DENSITY: f64 = 1000.0;
 /// moment. BGK + LES damps the same disturbance in every direction up to the plant's Mach
 /// budget (`tests/oblique_current.rs`).
 pub fn default_collision() -> Collision {
-    Collision::bgk_les(0.16)
+    lbm::cases::COLLISION
 }
 
 /// The lattice units of water on a grid of spacing `dx` sized for flows up to `max_speed`
@@ -64,15 +65,16 @@ pub struct Forcing {
 
 /// The one forcing of every body, the towing tunnel's and the free-running plant's, so that
 /// the identified damping and the moving robot see the same numerical body: one direct-forcing
-/// pass on markers 0.8 cells apart (the validation cases' spacing) sitting
+/// pass on markers 0.8 cells apart sitting
 /// [`lbm::cases::IB_WALL_OFFSET`] inside the surface, so that the hydrodynamic body is the
 /// solid. One pass, not the validation cases' three: with three passes a released sphere
 /// (R = 3 cells) ran 10-12 % faster than its towed drag predicts (with or without the
-/// retraction), with one pass within 1 % (`tests/released_sphere.rs`). The free body's
-/// coupling is implicit for any number of passes ([`crate::rigid_body`]).
+/// retraction), with one pass within 1 % (`tests/released_sphere.rs`); the validation cases use the same
+/// ([`lbm::cases::FORCING_PASSES`]). The free body's coupling is implicit for any number of
+/// passes ([`crate::rigid_body`]).
 pub const FORCING: Forcing = Forcing {
-    passes: 1,
-    spacing: 0.8,
+    passes: lbm::cases::FORCING_PASSES,
+    spacing: lbm::cases::MARKER_SPACING,
     retraction: lbm::cases::IB_WALL_OFFSET,
 };
 

@@ -318,15 +318,10 @@ mod tests {
         body: BodyArgs,
     }
 
-    /// The coarse version of the cylinder study (`results/cfd/README.md` has the full one):
-    /// Re 40 on D = 6, 9, 14 in a 16 D × 12 D domain (blockage 8 %, its own reference-free
-    /// limit). With the markers retracted by the measured wall offset both quantities converge
-    /// at second order or better: measured C_d 1.927 / 1.869 / 1.847, p 2.54, GCI 0.71 %;
-    /// L_w/D 1.694 / 1.902 / 1.972, p 2.78, GCI 1.84 %. Without retraction the same grids give
-    /// p 1.48 / 1.02 and GCI 5.4 % / 8.7 % (first order).
-    #[test]
-    fn coarse_cylinder_study_converges_at_second_order() {
-        let cli = Cli::parse_from([
+    /// The coarse cylinder study: Re 40 on `grids` in a 16 D × 12 D domain (blockage 8 %, its
+    /// own reference-free limit) with the defaults and `options`; the C_d and L_w/D studies.
+    fn coarse_cylinder_study(grids: [usize; 3], options: &[&str]) -> [QuantityStudy; 2] {
+        let mut args = vec![
             "t",
             "--re",
             "40",
@@ -338,8 +333,10 @@ mod tests {
             "5",
             "--time",
             "40",
-        ]);
-        let reports: Vec<BodyReport> = [6, 9, 14]
+        ];
+        args.extend_from_slice(options);
+        let cli = Cli::parse_from(args);
+        let reports: Vec<BodyReport> = grids
             .iter()
             .map(|&d| {
                 let mut body = cli.body.clone();
@@ -347,17 +344,45 @@ mod tests {
                 body_report(Shape::Cylinder, &body).unwrap().1
             })
             .collect();
-        let studies = quantity_studies(&reports).unwrap();
-        let [cd, lw] = [&studies[0], &studies[1]];
+        let [cd, lw]: [QuantityStudy; 2] = quantity_studies(&reports).unwrap().try_into().unwrap();
         assert_eq!((cd.quantity, lw.quantity), ("cd", "lw_d"));
-        for s in [cd, lw] {
+        for s in [&cd, &lw] {
             assert!(!s.oscillatory, "{s:?}");
+        }
+        [cd, lw]
+    }
+
+    /// With the markers retracted by the measured wall offset and three forcing passes (no-slip
+    /// converged on the markers) both quantities converge at second order or better on D = 6,
+    /// 9, 14: measured C_d 1.927 / 1.869 / 1.847, p 2.53, GCI 0.71 %; L_w/D 1.694 / 1.902 /
+    /// 1.972, p 2.78, GCI 1.84 %. Without retraction the same grids give p 1.48 / 1.02 and GCI
+    /// 5.4 % / 8.7 % (first order).
+    #[test]
+    fn coarse_cylinder_study_converges_at_second_order_with_three_passes() {
+        let [cd, lw] = coarse_cylinder_study([6, 9, 14], &["--mdf", "3"]);
+        for s in [&cd, &lw] {
             assert!(s.observed_order > 2.0, "{s:?}");
         }
         assert!(cd.gci_fine < 0.012, "{cd:?}");
         assert!(lw.gci_fine < 0.03, "{lw:?}");
         assert!((cd.extrapolated - 1.837).abs() < 0.01, "{cd:?}");
         assert!((lw.extrapolated - 2.00).abs() < 0.03, "{lw:?}");
+    }
+
+    /// The defaults (the plant's one forcing pass) on D = 8, 12, 18: C_d 1.905 / 1.869 / 1.860
+    /// converges at p 3.6 (GCI 0.18 %) to 1.858, 1 % above three passes' limit; the wake
+    /// 1.952 / 1.991 / 2.015 only at first order (p 1.18, GCI 2.5 %) to 2.055: one pass leaves
+    /// the no-slip condition unconverged on the markers, which lengthens the coarse wakes (on
+    /// D = 6, 9, 14 the wake is oscillatory, 2.027 / 1.971 / 2.003).
+    #[test]
+    fn coarse_cylinder_study_with_the_defaults() {
+        let [cd, lw] = coarse_cylinder_study([8, 12, 18], &[]);
+        assert!(cd.observed_order > 3.0, "{cd:?}");
+        assert!(lw.observed_order > 1.0, "{lw:?}");
+        assert!(cd.gci_fine < 0.005, "{cd:?}");
+        assert!(lw.gci_fine < 0.035, "{lw:?}");
+        assert!((cd.extrapolated - 1.858).abs() < 0.01, "{cd:?}");
+        assert!((lw.extrapolated - 2.055).abs() < 0.03, "{lw:?}");
     }
 
     #[test]
