@@ -7,7 +7,7 @@
 //!   fmpy tests in `.venv`, and the C harness under valgrind — closing with one
 //!   `N passed, M failed` line.
 //! - `cargo xtask test-c`: packaging and the C harness only.
-//! - `cargo xtask peer --script lbmpy_bench.py | --render`: our LBM kernel against lbmpy's, back to back
+//! - `cargo xtask peer --script lbmpy_bench.py [--stream-c stream_lbm.c] [--cells N] | --render`: our LBM kernel against lbmpy's, back to back
 //!   (`results/cfd/peer_lbmpy.md`).
 //! - `cargo xtask sizes`: no source file over 800 lines, no function over 120 (outside tests).
 //! - `cargo xtask links`: every relative link of the tracked Markdown pages names a tracked

@@ -105,18 +105,89 @@ fn repeat(bytes_per_element: usize, mut pass: impl FnMut()) -> f64 {
     super::median(&mut rates)
 }
 
-/// The last-level cache's size in bytes: the largest unified cache `sysfs` lists for CPU 0.
-pub fn last_level_cache_bytes() -> Option<u64> {
-    let dir = std::fs::read_dir("/sys/devices/system/cpu/cpu0/cache").ok()?;
-    dir.filter_map(|entry| {
-        let path = entry.ok()?.path();
-        let kind = std::fs::read_to_string(path.join("type")).ok()?;
-        if kind.trim() != "Unified" {
-            return None;
+/// One cache of CPU 0 as `sysfs` lists it.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Cache {
+    pub level: u32,
+    /// `Data`, `Instruction` or `Unified`.
+    pub kind: String,
+    pub bytes: u64,
+    /// How many logical CPUs share it.
+    pub shared_by_cpus: usize,
+    /// For tables: `L1d 48 KiB`, `L3 480 MiB (2 CPUs)`.
+    pub label: String,
+}
+
+impl Cache {
+    fn new(level: u32, kind: String, bytes: u64, shared_by_cpus: usize) -> Self {
+        let letter = match kind.as_str() {
+            "Data" => "d",
+            "Instruction" => "i",
+            _ => "",
+        };
+        let size = if bytes >= 1 << 20 {
+            format!("{} MiB", bytes >> 20)
+        } else {
+            format!("{} KiB", bytes >> 10)
+        };
+        let shared = if shared_by_cpus > 1 {
+            format!(" ({shared_by_cpus} CPUs)")
+        } else {
+            String::new()
+        };
+        Self {
+            label: format!("L{level}{letter} {size}{shared}"),
+            level,
+            kind,
+            bytes,
+            shared_by_cpus,
         }
-        parse_cache_size(&std::fs::read_to_string(path.join("size")).ok()?)
-    })
-    .max()
+    }
+}
+
+/// The caches of CPU 0, by level (empty where `sysfs` does not list them).
+pub fn caches() -> Vec<Cache> {
+    let Ok(dir) = std::fs::read_dir("/sys/devices/system/cpu/cpu0/cache") else {
+        return Vec::new();
+    };
+    let mut caches: Vec<Cache> = dir
+        .filter_map(|entry| {
+            let path = entry.ok()?.path();
+            let read = |name: &str| std::fs::read_to_string(path.join(name)).ok();
+            Some(Cache::new(
+                read("level")?.trim().parse().ok()?,
+                read("type")?.trim().to_string(),
+                parse_cache_size(&read("size")?)?,
+                read("shared_cpu_list").map_or(1, |list| cpu_count(&list)),
+            ))
+        })
+        .collect();
+    caches.sort_by(|a, b| (a.level, &a.kind).cmp(&(b.level, &b.kind)));
+    caches
+}
+
+/// The last-level cache's size in bytes: the largest unified cache of `caches`.
+pub fn last_level_cache_bytes(caches: &[Cache]) -> Option<u64> {
+    caches
+        .iter()
+        .filter(|c| c.kind == "Unified")
+        .map(|c| c.bytes)
+        .max()
+}
+
+/// How many CPUs a `sysfs` list such as `0-1,4` names.
+fn cpu_count(list: &str) -> usize {
+    list.trim()
+        .split(',')
+        .filter(|part| !part.is_empty())
+        .map(|part| match part.split_once('-') {
+            Some((a, b)) => match (a.parse::<usize>(), b.parse::<usize>()) {
+                (Ok(a), Ok(b)) if b >= a => b - a + 1,
+                _ => 1,
+            },
+            None => 1,
+        })
+        .sum()
 }
 
 /// A `sysfs` cache size such as `32768K` or `1M`, in bytes.
@@ -133,7 +204,7 @@ fn parse_cache_size(text: &str) -> Option<u64> {
 
 #[cfg(test)]
 mod tests {
-    use super::parse_cache_size;
+    use super::{cpu_count, parse_cache_size, Cache};
 
     #[test]
     fn reads_sysfs_cache_sizes() {
@@ -142,5 +213,24 @@ mod tests {
         assert_eq!(parse_cache_size("512"), Some(512));
         assert_eq!(parse_cache_size("K"), None);
         assert_eq!(parse_cache_size("big"), None);
+    }
+
+    #[test]
+    fn counts_sysfs_cpu_lists() {
+        assert_eq!(cpu_count("0\n"), 1);
+        assert_eq!(cpu_count("0-1"), 2);
+        assert_eq!(cpu_count("0-3,8,10-11"), 7);
+    }
+
+    #[test]
+    fn labels_caches_for_tables() {
+        assert_eq!(
+            Cache::new(1, "Data".into(), 48 << 10, 1).label,
+            "L1d 48 KiB"
+        );
+        assert_eq!(
+            Cache::new(3, "Unified".into(), 480 << 20, 2).label,
+            "L3 480 MiB (2 CPUs)"
+        );
     }
 }

@@ -157,6 +157,8 @@ struct Report {
     nt_copy_huge_page_share_by_threads: Vec<(usize, Option<f64>)>,
     /// The largest unified cache of CPU 0 (`None`: sysfs does not say).
     last_level_cache_bytes: Option<u64>,
+    /// Every cache of CPU 0 (sysfs).
+    caches: Vec<bandwidth::Cache>,
     cases: Vec<Case>,
     /// 1-minute load average at the end (the machine is shared: compare ratios, not figures).
     load_average: Option<f64>,
@@ -173,9 +175,10 @@ pub fn run(json: bool, selection: &Selection) -> anyhow::Result<()> {
             .build()?;
         ceilings.push(pool.install(bandwidth::measure));
     }
+    let caches = bandwidth::caches();
     let machine = Machine {
         ceilings,
-        last_level_cache_bytes: bandwidth::last_level_cache_bytes(),
+        last_level_cache_bytes: bandwidth::last_level_cache_bytes(&caches),
     };
     let mut cases = Vec::new();
     for cells in selection.cells() {
@@ -209,6 +212,7 @@ pub fn run(json: bool, selection: &Selection) -> anyhow::Result<()> {
         nt_copy_gbs_by_threads: nt_copy_gbs,
         nt_copy_huge_page_share_by_threads: nt_copy_shares,
         last_level_cache_bytes: machine.last_level_cache_bytes,
+        caches,
         cases,
         load_average: super::load_average(),
     };
@@ -252,6 +256,8 @@ fn print_table(report: &Report, machine: &Machine) {
         Some(bytes) => println!("last-level cache {} MiB", bytes >> 20),
         None => println!("last-level cache: unknown"),
     }
+    let caches: Vec<String> = report.caches.iter().map(|c| c.label.clone()).collect();
+    println!("caches (CPU 0): {}", caches.join(", "));
     for c in &machine.ceilings {
         for (name, s) in [
             ("STREAM triad", &c.triad),
