@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use super::config::Faces;
 use super::grid::Grid;
-use super::links::{periodic_rows, LinkPass};
+use super::links::{periodic_halo_row, periodic_row_ends, LinkPass};
 use super::sponge::SpongeProfile;
 use super::task_links::{apply_task_links, TaskLinks};
 use super::Fluid;
@@ -211,10 +211,46 @@ pub(super) fn finish_plane<R: Real>(
     odd: bool,
     slots: &mut [&mut [R]; Q],
 ) {
+    let all = 0..ctx.grid.size[1];
+    finish_rows(ctx, z, odd, slots, core::slice::from_ref(&all), true);
+}
+
+/// [`finish_plane`] for a task that ran only the cell rows `rows` of its plane (the temporal
+/// blocking's y bands): the periodic row ends (x) of the slot rows those cells wrote and, for
+/// the `seam` part (the rows next to the y faces), first the periodic halo rows (y) and last
+/// the task links, in the order of [`finish_plane`].
+pub(super) fn finish_rows<R: Real>(
+    ctx: &StepCtx<'_, R>,
+    z: usize,
+    odd: bool,
+    slots: &mut [&mut [R]; Q],
+    rows: &[core::ops::Range<usize>],
+    seam: bool,
+) {
+    let ny = ctx.grid.size[1];
     for (q, values) in slots.iter_mut().enumerate() {
-        periodic_rows(values, ctx.grid, ctx.faces, opposite(q), !odd);
+        if seam {
+            periodic_halo_row(values, ctx.grid, ctx.faces, opposite(q), !odd);
+        }
+        // cell row y reads its incoming q, and writes the outgoing q̄, at slot row y - shift;
+        // the first and last cell rows take the slot rows 0 and ny - 1 that no cell writes
+        let shift = if odd { i64::from(C[q][1]) } else { 0 };
+        for r in rows.iter().filter(|r| !r.is_empty()) {
+            let start = if r.start == 0 {
+                0
+            } else {
+                r.start as i64 - shift
+            };
+            let end = if r.end == ny {
+                ny as i64
+            } else {
+                r.end as i64 - shift
+            };
+            let slot_rows = start as usize..end as usize;
+            periodic_row_ends(values, ctx.grid, ctx.faces, opposite(q), !odd, slot_rows);
+        }
     }
-    if let Some(links) = ctx.task_links[usize::from(odd)].get(z) {
+    if let Some(links) = ctx.task_links[usize::from(odd)].get(z).filter(|_| seam) {
         apply_task_links(slots, links, ctx.wall_terms);
     }
 }

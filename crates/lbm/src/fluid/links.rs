@@ -430,19 +430,48 @@ pub(super) fn periodic_rows<R: Real>(
     q: usize,
     odd_next: bool,
 ) {
-    let [nx, ny, _] = grid.size.map(|n| n as i64);
-    let [cx, cy, _] = C[q].map(i64::from);
-    // index within the slot-plane of row y, column x (domain coordinates)
-    let at = |y: i64, x: i64| (y + 1) as usize * grid.px + (x + 1) as usize;
+    periodic_halo_row(values, grid, faces, q, odd_next);
+    periodic_row_ends(values, grid, faces, q, odd_next, 0..grid.size[1]);
+}
+
+/// Index within a slot-plane of row `y`, column `x` (domain coordinates).
+#[inline(always)]
+fn in_slot_plane(grid: Grid, y: i64, x: i64) -> usize {
+    (y + 1) as usize * grid.px + (x + 1) as usize
+}
+
+/// The periodic row (y) of [`periodic_rows`]: a whole padded row.
+#[inline(always)]
+pub(super) fn periodic_halo_row<R: Real>(
+    values: &mut [R],
+    grid: Grid,
+    faces: &Faces,
+    q: usize,
+    odd_next: bool,
+) {
+    let cy = i64::from(C[q][1]);
     if cy != 0 && faces[2] == Boundary::Periodic {
-        let (dst, src) = periodic_pair(cy, ny, odd_next);
-        let from = at(src, -1);
-        values.copy_within(from..from + grid.px, at(dst, -1));
+        let (dst, src) = periodic_pair(cy, grid.size[1] as i64, odd_next);
+        let from = in_slot_plane(grid, src, -1);
+        values.copy_within(from..from + grid.px, in_slot_plane(grid, dst, -1));
     }
+}
+
+/// The periodic row ends (x) of [`periodic_rows`] on the rows `rows` of the slot-plane.
+#[inline(always)]
+pub(super) fn periodic_row_ends<R: Real>(
+    values: &mut [R],
+    grid: Grid,
+    faces: &Faces,
+    q: usize,
+    odd_next: bool,
+    rows: core::ops::Range<usize>,
+) {
+    let cx = i64::from(C[q][0]);
     if cx != 0 && faces[0] == Boundary::Periodic {
-        let (dst, src) = periodic_pair(cx, nx, odd_next);
-        for y in 0..ny {
-            values[at(y, dst)] = values[at(y, src)];
+        let (dst, src) = periodic_pair(cx, grid.size[0] as i64, odd_next);
+        for y in rows.start as i64..rows.end as i64 {
+            values[in_slot_plane(grid, y, dst)] = values[in_slot_plane(grid, y, src)];
         }
     }
 }
