@@ -299,7 +299,8 @@ impl<R: Real> Fluid<R> {
 
     /// Y bands per pass: one, unless the live planes of the wavefront (`DEPTH + 2`) exceed
     /// `window_bytes` and the x and y faces are periodic (then the only task links are those
-    /// through an x-y edge, which lie in the seam); bands of at least `2 DEPTH` rows.
+    /// through an x-y edge, which lie in the seam); enough bands for their live window to fit,
+    /// each of at least `2 DEPTH` rows.
     fn y_bands(&self, window_bytes: usize) -> usize {
         let ny = self.grid.size[1];
         let periodic_xy = self.config.faces[..4]
@@ -310,7 +311,7 @@ impl<R: Real> Fluid<R> {
         if !periodic_xy || live_rows >= ny {
             return 1;
         }
-        (ny / live_rows.max(2 * DEPTH)).max(1)
+        ny.div_ceil(live_rows.max(1)).min(ny / (2 * DEPTH)).max(1)
     }
 
     /// One pass of [`DEPTH`] steps, or `false` (nothing done) where the lattice does not
@@ -471,7 +472,8 @@ mod tests {
         // 19 × 32 × 4 bytes a row, 6 live planes: 14592 bytes per live row
         assert_eq!(fluid.y_bands(14592 * 64), 1);
         assert_eq!(fluid.y_bands(14592 * 16), 4);
-        assert_eq!(fluid.y_bands(14592 * 20), 3);
+        assert_eq!(fluid.y_bands(14592 * 20), 4);
+        assert_eq!(fluid.y_bands(14592 * 40), 2);
         assert_eq!(fluid.y_bands(1), 8);
         let fluid = boxed::<f32>([30, 64, 20], walls_y, Collision::BGK);
         assert_eq!(fluid.y_bands(1), 1);
