@@ -18,7 +18,7 @@
 //! the measurement at `t` over `[t, t + T]` (no extra delay); a Jacobi master adds one step.
 //!
 //! The damping table is read at instantiation from `resources/damping_table.json` inside the
-//! unpacked FMU (generated from `robot::damping::DampingTable::paper()`, the plant's table).
+//! unpacked FMU (a copy of `results/characterize/damping_table.json`, the plant's table).
 
 pub mod model;
 pub mod variables;

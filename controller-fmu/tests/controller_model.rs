@@ -34,11 +34,34 @@ fn command(c: &ControllerModel) -> [f64; 3] {
     [vr::TAU_X, vr::TAU_Y, vr::TAU_N].map(|r| c.get_real(r).unwrap())
 }
 
+/// The IB-LBM characterisation's table (`results/characterize/damping_table.json`), of which
+/// `resources/` holds a copy.
+fn characterised_table_text() -> String {
+    std::fs::read_to_string(crate_dir().join("../results/characterize/damping_table.json")).unwrap()
+}
+
+/// The table of `resources/`.
+fn committed_table() -> DampingTable {
+    let text =
+        std::fs::read_to_string(crate_dir().join("resources").join(DAMPING_TABLE_FILE)).unwrap();
+    DampingTable::from_json(&text).unwrap()
+}
+
 #[test]
-fn committed_damping_table_is_the_papers() {
+fn committed_damping_table_is_the_characterised_one() {
     let committed =
         std::fs::read_to_string(crate_dir().join("resources").join(DAMPING_TABLE_FILE)).unwrap();
-    assert_eq!(committed, format!("{}\n", DampingTable::paper().to_json()));
+    assert!(
+        committed == characterised_table_text(),
+        "resources/{DAMPING_TABLE_FILE} is stale: copy results/characterize/damping_table.json"
+    );
+    assert!(
+        DampingTable::from_json(&committed)
+            .unwrap()
+            .grid_study
+            .len()
+            >= 3
+    );
 }
 
 #[test]
@@ -52,9 +75,10 @@ fn every_variable_is_implemented_and_starts_at_its_start_value() {
         .iter()
         .all(|v| matches!(v.base_type(), BaseType::Real | BaseType::Integer)));
     assert_eq!(c.get_integer(vr::QP_STATUS).unwrap(), -1);
-    // Still-water surge coefficients (Eq. 37) before the first sample.
-    assert_eq!(c.get_real(vr::DAMPING_A).unwrap(), -0.0307);
-    assert_eq!(c.get_real(vr::DAMPING_B).unwrap(), 28.2862);
+    // The table's still-water surge coefficients before the first sample.
+    let (a, b) = committed_table().surge_at(0.0);
+    assert_eq!(c.get_real(vr::DAMPING_A).unwrap(), a);
+    assert_eq!(c.get_real(vr::DAMPING_B).unwrap(), b);
 }
 
 /// Commands after running to `until` with communication step `h`, constant inputs (robot at
@@ -109,7 +133,12 @@ fn closed_loop_with_the_plant_follows_the_line_against_a_cross_current() {
     c.set_integer(vr::MODE, 3).unwrap();
     c.set_integer(vr::TRAJECTORY, 2).unwrap();
     c.exit_initialization_mode(&mut log).unwrap();
-    let mut plant = Plant::new(PlantConfig::default(), 0.0).unwrap();
+    // the plant FMU's surrogate: the same table
+    let config = PlantConfig {
+        damping: committed_table(),
+        ..PlantConfig::default()
+    };
+    let mut plant = Plant::new(config, 0.0).unwrap();
     plant.set_current(Vector2::new(0.0, 0.2));
     let mut worst: f64 = 0.0;
     for k in 0..500 {

@@ -16,7 +16,9 @@
 //!   functions of the cdylib.
 //!
 //! The damping table is read at instantiation from `resources/damping_table.json` inside the
-//! unpacked FMU (generated from `robot::damping::DampingTable::paper()`).
+//! unpacked FMU (a copy of `results/characterize/damping_table.json`, the IB-LBM
+//! characterisation's; at `fidelity = 1` its grid study sets the lattice's excess drag that the
+//! plant gives back).
 //!
 //! `fidelity = 1` is the IB-LBM plant [`robot_lbm::plant::LbmPlant`] (see [`model`]); the three
 //! realism parameters apply to the surrogate only.

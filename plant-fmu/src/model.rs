@@ -48,7 +48,9 @@ struct Parameters {
 }
 
 impl Parameters {
-    /// The IB-LBM plant's configuration for these parameters (experiments' domain).
+    /// The IB-LBM plant's configuration for these parameters (experiments' domain), giving
+    /// back the lattice's excess drag that the damping table's grid study measured at `lbm_dx`
+    /// (none when the table has no grid study, e.g. the paper's).
     fn lbm_config(&self) -> LbmPlantConfig {
         let c = &self.config;
         LbmPlantConfig {
@@ -64,6 +66,7 @@ impl Parameters {
             initial_pose: c.initial_pose.into(),
             noise: c.noise,
             seed: c.seed,
+            excess_drag: c.damping.lattice_excess(self.lbm_dx).unwrap_or_default(),
             ..LbmPlantConfig::experiments(self.lbm_dx)
         }
     }
@@ -205,12 +208,15 @@ impl PlantModel {
                 Status::Ok,
                 LOG_PLANT,
                 &format!(
-                    "IB-LBM plant: dx {} m, {:?} cells, lattice dt {} s, {}, {} markers",
+                    "IB-LBM plant: dx {} m, {:?} cells, lattice dt {} s, {}, {} markers, \
+                     excess drag given back a {:.4} N s/m, b {:.4} N s2/m2",
                     self.parameters.lbm_dx,
                     lbm.config().cells(),
                     lbm.dt(),
                     lbm.config().collision.name(),
-                    lbm.body().markers().len()
+                    lbm.body().markers().len(),
+                    lbm.config().excess_drag.a,
+                    lbm.config().excess_drag.b
                 ),
             );
         }

@@ -41,13 +41,20 @@ fn check_committed(path: &Path, generated: &str) {
     );
 }
 
+/// The IB-LBM characterisation's table (`results/characterize/damping_table.json`), of which
+/// `resources/` holds a copy.
+fn characterised_table_text() -> String {
+    std::fs::read_to_string(crate_dir().join("../results/characterize/damping_table.json")).unwrap()
+}
+
 #[test]
-fn committed_damping_table_is_the_papers() {
-    let generated = format!("{}\n", DampingTable::paper().to_json());
+fn committed_damping_table_is_the_characterised_one() {
+    let table = characterised_table_text();
     check_committed(
         &crate_dir().join("resources").join(DAMPING_TABLE_FILE),
-        &generated,
+        &table,
     );
+    assert!(DampingTable::from_json(&table).unwrap().grid_study.len() >= 3);
 }
 
 #[test]
@@ -190,9 +197,12 @@ fn start_time_and_steps_move_the_plant() {
     for i in 0..400 {
         model.do_step(10.0 + 0.1 * i as f64, 0.1, &mut log).unwrap();
     }
-    // Root of -0.0307 u + 28.2862 u² = 1.36.
+    // The root of the table's still-water a u + b u² = 1.36 (after 40 s, 60 time constants).
+    let table = DampingTable::from_json(&characterised_table_text()).unwrap();
+    let (a, b) = table.surge_at(0.0);
+    let terminal = (-a + (a * a + 4.0 * b * 1.36).sqrt()) / (2.0 * b);
     let u = model.get_real(vr::U).unwrap();
-    assert!((u - 0.219818).abs() < 1e-5, "u = {u}");
+    assert!((u - terminal).abs() < 1e-6, "u = {u}, terminal {terminal}");
     assert!((model.get_real(vr::F_HYDRO_X).unwrap() + 1.36).abs() < 1e-6);
     // A current read at once in the hydro force (direct feedthrough).
     model.set_real(vr::CURRENT_X, u).unwrap();

@@ -2,6 +2,7 @@
 commands within their bounds, a closed loop with the plant FMU (the ordering of the modes
 under a cross current), FMU state, and sampling independent of the communication step."""
 
+import json
 import math
 
 import numpy as np
@@ -9,7 +10,7 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
-from conftest import check_dependencies, co_simulation_variables, start
+from conftest import REPO, check_dependencies, co_simulation_variables, start
 
 MEASUREMENTS = ["x_meas", "y_meas", "psi_meas", "u_meas", "v_meas", "r_meas"]
 COMMAND = ["tau_x", "tau_y", "tau_n"]
@@ -44,9 +45,10 @@ def test_model_description_declares_the_interface(controller):
     assert int(by_name["horizon_p"].start) == 20 and int(by_name["horizon_c"].start) == 5
     assert float(by_name["eso_bandwidth"].start) == 3.0
     assert by_name["tau_n"].unit == "N.m" and by_name["dist_x"].unit == "N"
-    # The damping table shipped in resources/ is the paper's Eq. 37/38.
+    # The damping table shipped in resources/ is the IB-LBM characterisation's, with its grid study.
     table = controller.damping_table()
-    assert table["surge"][0]["a"] == -0.0307 and table["surge"][1]["b"] == 15.4976
+    committed = json.loads((REPO / "results" / "characterize" / "damping_table.json").read_text())
+    assert table == committed and len(table["grid_study"]) >= 3
 
 
 def test_open_loop_command_towards_a_step_reference_respects_the_bounds(controller):

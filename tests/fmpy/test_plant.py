@@ -89,9 +89,6 @@ def test_constant_surge_thrust_reaches_the_terminal_velocity(plant, thrust):
     assert result["tau_applied_x"][-1] == pytest.approx(thrust, rel=1e-12)
     assert result["f_hydro_x"][-1] == pytest.approx(-thrust, rel=1e-3)
     assert abs(result["v"][-1]) < 1e-12
-    # 1.36 N in still water: about 0.22 m/s, as in the paper's Fig. 11.
-    if thrust == 1.36:
-        assert expected == pytest.approx(0.2198, abs=1e-4)
 
 
 def test_thrust_beyond_the_propeller_limit_is_scaled(plant):

@@ -15,5 +15,32 @@ mod plots;
 mod sweep;
 mod thrust;
 
+use robot::damping::DampingTable;
+
+/// The IB-LBM characterisation's damping table (`results/characterize/damping_table.json`),
+/// built in so that the commands run from any directory: the table both FMUs carry in their
+/// resources (their tests check that the copies are this file). Rebuild after
+/// `aquafmu cfd characterize` rewrites it.
+const CHARACTERISED_TABLE: &str = include_str!("../../../results/characterize/damping_table.json");
+
+/// [`CHARACTERISED_TABLE`], parsed.
+pub fn characterised_table() -> DampingTable {
+    DampingTable::from_json(CHARACTERISED_TABLE).expect("the committed table is valid (tested)")
+}
+
 pub use sweep::{characterize, CharacterizeArgs};
 pub use thrust::{thrust, ThrustArgs};
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_built_in_table_parses_and_has_its_grid_study() {
+        let table = super::characterised_table();
+        assert!(
+            table.source.contains("IB-LBM characterisation"),
+            "{}",
+            table.source
+        );
+        assert!(table.grid_study.len() >= 3);
+    }
+}

@@ -109,9 +109,15 @@ fn the_plant_alone_reaches_the_still_water_terminal_speed() {
     )
     .unwrap();
     let (header, rows) = run(&system);
-    // Surge force 1 N against a·u + b·u|u| (Eq. 37, still water): u∞ = (-a + √(a² + 4b)) / 2b.
-    // The time constant m / (a + 2b·u∞) is 0.63 s, so after 20 s u is at u∞.
-    let (a, b) = DampingTable::paper().surge_at(0.0);
+    // Surge force 1 N against a·u + b·u|u| (the FMU's table, still water):
+    // u∞ = (-a + √(a² + 4b)) / 2b. The time constant m / (a + 2b·u∞) is under 1 s, so after
+    // 20 s u is at u∞.
+    let table = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../plant-fmu/resources/damping_table.json"),
+    )
+    .unwrap();
+    let (a, b) = DampingTable::from_json(&table).unwrap().surge_at(0.0);
     let terminal = (-a + (a * a + 4.0 * b).sqrt()) / (2.0 * b);
     let u = column(&header, &rows, "plant.u");
     assert!(

@@ -17,6 +17,22 @@
 //! the robot's origin moves at mid-depth. A walled pool or channel ([`Sides::Walls`]) is fixed.
 //! The world frame is the experiments' (x, y horizontal, z up from the bottom); the lattice's
 //! node `(i, j, k)` sits at `origin + (i, j, k) Δx`, with walls half a cell outside the nodes.
+//!
+//! # Coarse lattices
+//!
+//! The immersed boundary's diffuse interface thickens the body by about a cell, so on the
+//! plant's operating lattice (Δx = 0.05 m: the dome is six cells across) the robot drags about
+//! twice what the grid study converges to (`results/characterize/`). The characterisation
+//! measures that excess per lattice ([`robot::damping::DampingTable::lattice_excess`]: the
+//! towed robot's still-water fit on this Δx less the converged table's) and the plant gives it
+//! back to the body in every lattice step, explicitly, as the push `(Δa + Δb |w|) w` along the
+//! body's horizontal velocity `w` relative to the current ([`LbmPlantConfig::excess_drag`]). The
+//! excess is a drag on the dynamic pressure of the relative flow, like the drag itself: the
+//! grid study's 0.3 m/s sway cases, whose relative flow is oblique to the surge axis, lose the
+//! same `Δb |w| w` between grids (results/characterize/README.md). The fluid still feels
+//! the lattice body's full reaction (the wake is the coarse lattice's); the hydrodynamic load
+//! the plant reports includes the give-back. It was measured with the default subgrid model
+//! and holds for it only.
 
 use lbm::fluid::Boundary;
 use lbm::{Collision, Fluid, FluidConfig, Sponge};
@@ -27,6 +43,7 @@ use serde::{Deserialize, Serialize};
 
 use robot::allocation::{Allocation, ThrusterLayout, DEFAULT_THRUST_MAX};
 use robot::body::{yaw_inertia, MASS};
+use robot::damping::ExcessDrag;
 use robot::surrogate::{measure, Measurement, NoiseStd};
 use robot::RobotError;
 
@@ -134,6 +151,9 @@ pub struct LbmPlantConfig {
     pub seed: u64,
     /// The body's shape.
     pub shape: BodyShape,
+    /// The lattice's excess still-water drag on the body, given back (module docs, "Coarse
+    /// lattices"); zero for the raw lattice.
+    pub excess_drag: ExcessDrag,
 }
 
 impl LbmPlantConfig {
@@ -159,6 +179,7 @@ impl LbmPlantConfig {
             noise: NoiseStd::default(),
             seed: 0,
             shape: BodyShape::Robot(RobotDimensions::default()),
+            excess_drag: ExcessDrag::default(),
         }
     }
 
@@ -645,12 +666,22 @@ impl LbmPlant {
         let mut sum = [0.0; 3];
         for _ in 0..steps {
             let (s, c) = self.scalars.body.heading.sin_cos();
-            let thrust = [c * tau.x - s * tau.y, s * tau.x + c * tau.y, tau.z];
+            let give_back = self.excess_drag_given_back();
+            let thrust = [
+                c * tau.x - s * tau.y + give_back[0],
+                s * tau.x + c * tau.y + give_back[1],
+                tau.z,
+            ];
             let loads = self
                 .body
                 .step_observed(&mut self.fluid, &mut self.scalars.body, thrust, enter)
                 .map_err(|e| self.in_world_terms(e))?;
-            for (total, load) in sum.iter_mut().zip(loads.hydrodynamic) {
+            let hydrodynamic = [
+                loads.hydrodynamic[0] + give_back[0],
+                loads.hydrodynamic[1] + give_back[1],
+                loads.hydrodynamic[2],
+            ];
+            for (total, load) in sum.iter_mut().zip(hydrodynamic) {
                 *total += load;
             }
             self.scalars.lattice_steps += 1;
@@ -667,6 +698,17 @@ impl LbmPlant {
         let (eta, nu) = (self.eta(), self.nu());
         self.scalars.measurement = measure(&self.config.noise, &eta, &nu, &mut self.scalars.rng);
         Ok(())
+    }
+
+    /// The push `(Δa + Δb |w|) w` (world frame, N) that gives the lattice's excess drag back
+    /// (module docs, "Coarse lattices"), `w` the body's velocity relative to the current.
+    fn excess_drag_given_back(&self) -> [f64; 2] {
+        let [vx, vy, _] = self.scalars.body.velocity;
+        let [cx, cy] = self.scalars.current;
+        let w = [vx - cx, vy - cy];
+        let ExcessDrag { a, b } = self.config.excess_drag;
+        let k = a + b * w[0].hypot(w[1]);
+        [k * w[0], k * w[1]]
     }
 
     /// The whole evolving state as bytes: a length-prefixed JSON header (the scalars) and the

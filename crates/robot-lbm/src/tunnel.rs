@@ -3,8 +3,10 @@
 //! A body held at rest in a uniform stream is, by Galilean invariance, a body towed through
 //! still water. The stream `W` enters at `x_min` (velocity boundary), leaves at `x_max`
 //! (zero-gradient outflow); the side, bottom and top faces are free-slip, so the walls take no
-//! boundary layer. The lattice velocity of the stream is [`LATTICE_SPEED`] whatever `W`, so
-//! every speed costs the same number of steps for the same distance travelled. The force is
+//! boundary layer. By default the lattice velocity of the stream is
+//! [`crate::numerical_body::LATTICE_SPEED`] whatever `W`, so every speed costs the same number
+//! of steps for the same distance travelled; [`Tunnel::time_step_speed`] tows on the plant's
+//! lattice time step instead. The force is
 //! averaged over the second half of the run (the wake of a bluff body at Re ~ 10⁴-10⁵ is
 //! unsteady). The body is held at rest by the same immersed boundary as the free-running
 //! plant's ([`crate::numerical_body::FORCING`] on [`crate::numerical_body::BodyShape::markers`]).
@@ -37,6 +39,12 @@ pub struct Tunnel {
     pub collision: Collision,
     /// Absorbing layers per face, m (`[x_min, x_max, y_min, y_max, z_min, z_max]`).
     pub sponge: [f64; 6],
+    /// The flow speed the lattice time step is sized for (mapped to [`crate::numerical_body::LATTICE_SPEED`], at
+    /// least `speed`), m/s: `None` for the stream's own (every speed costs the same steps), or
+    /// the plant's [`crate::plant::EXPERIMENT_FLOW_SPEED`] to tow on the plant's own lattice
+    /// (on a coarse grid the drag depends on the time step: +7 % at Δx = 0.05 m, 0.2 m/s, with
+    /// the plant's, +1.4 % at 0.025 m; `results/characterize/README.md`).
+    pub time_step_speed: Option<f64>,
 }
 
 /// What a tunnel run measured.
@@ -71,6 +79,7 @@ impl Tunnel {
             travel: 8.0,
             collision: default_collision(),
             sponge: [0.2, 0.5, 0.0, 0.0, 0.0, 0.0],
+            time_step_speed: None,
         }
     }
 
@@ -95,7 +104,16 @@ impl Tunnel {
             }
             .into());
         }
-        let units = water_units(self.dx, self.speed)?;
+        let time_step_speed = self.time_step_speed.unwrap_or(self.speed);
+        if !(time_step_speed >= self.speed) {
+            return Err(RobotError::InvalidParameter {
+                name: "time_step_speed",
+                value: time_step_speed,
+                requirement: "at least the stream's speed",
+            }
+            .into());
+        }
+        let units = water_units(self.dx, time_step_speed)?;
         let cells = self.cells();
         let stream = [self.speed, 0.0, 0.0];
         let mut fluid = Fluid::<f32>::new(FluidConfig {

@@ -12,8 +12,15 @@
 //! { "source": "text",
 //!   "surge": [ {"cross_speed": 0.0, "a": -0.0307, "b": 28.2862, "r2": null}, ... ],
 //!   "sway":  [ ... same shape ... ],
-//!   "yaw":   {"a": 0.02, "b": 0.01} }
+//!   "yaw":   {"a": 0.02, "b": 0.01},
+//!   "grid_study": [ {"dx": 0.05, "a": 0.01, "b": 33.3}, ... ] }
 //! ```
+//!
+//! `grid_study` (optional, absent from the paper's table) holds the towed IB-LBM robot's
+//! still-water fit on every lattice of the characterisation's grid study. The IB-LBM plant runs
+//! on a coarser lattice than the one the table was identified on, and its diffuse interface
+//! thickens the body, so it drags more; [`DampingTable::lattice_excess`] says how much, and the
+//! plant gives that excess back (`robot_lbm::plant`).
 
 use serde::{Deserialize, Serialize};
 
@@ -51,6 +58,31 @@ pub struct DampingTable {
     pub sway: Vec<DampingFit>,
     /// Yaw damping.
     pub yaw: YawDamping,
+    /// The still-water fit of the towed IB-LBM robot per lattice, sorted by `dx` (module docs);
+    /// empty for a table that is not the IB-LBM's.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub grid_study: Vec<LatticeFit>,
+}
+
+/// The towed IB-LBM robot's still-water surge fit `F = a·u + b·u|u|` on one lattice.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LatticeFit {
+    /// Lattice spacing, m.
+    pub dx: f64,
+    /// Linear coefficient, N·s/m.
+    pub a: f64,
+    /// Quadratic coefficient, N·s²/m².
+    pub b: f64,
+}
+
+/// Drag `F = a·w + b·w|w|` that an IB-LBM lattice puts on the robot beyond the table's still
+/// water (`w` the speed relative to the water).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ExcessDrag {
+    /// Linear coefficient, N·s/m.
+    pub a: f64,
+    /// Quadratic coefficient, N·s²/m².
+    pub b: f64,
 }
 
 /// Why a damping table was refused.
@@ -64,6 +96,8 @@ pub enum DampingTableError {
     Unsorted(&'static str),
     /// A coefficient is not finite.
     NotFinite(&'static str),
+    /// The grid study is not sorted by strictly increasing, positive, finite `dx`.
+    GridStudy,
 }
 
 impl std::fmt::Display for DampingTableError {
@@ -76,6 +110,10 @@ impl std::fmt::Display for DampingTableError {
                 "damping table: {axis} fits must have strictly increasing, finite, non-negative cross_speed"
             ),
             Self::NotFinite(axis) => write!(f, "damping table: {axis} has a non-finite coefficient"),
+            Self::GridStudy => write!(
+                f,
+                "damping table: grid_study must have strictly increasing, finite, positive dx and finite coefficients"
+            ),
         }
     }
 }
@@ -106,6 +144,7 @@ impl DampingTable {
             surge: vec![PAPER_STATIC, PAPER_SWAY_03],
             sway: vec![PAPER_STATIC, PAPER_SWAY_03],
             yaw: YawDamping { a: 0.02, b: 0.01 },
+            grid_study: Vec::new(),
         }
     }
 
@@ -142,7 +181,42 @@ impl DampingTable {
         if !(self.yaw.a.is_finite() && self.yaw.b.is_finite()) {
             return Err(DampingTableError::NotFinite("yaw"));
         }
+        let grid_ok = self
+            .grid_study
+            .iter()
+            .all(|g| g.dx.is_finite() && g.dx > 0.0 && g.a.is_finite() && g.b.is_finite())
+            && self.grid_study.windows(2).all(|w| w[0].dx < w[1].dx);
+        if !grid_ok {
+            return Err(DampingTableError::GridStudy);
+        }
         Ok(())
+    }
+
+    /// The drag the IB-LBM robot has at lattice spacing `dx` beyond this table's still water
+    /// (`surge` at cross speed 0): the grid study's fit interpolated linearly in `dx` (through
+    /// the table's own fit at `dx` = 0: a lattice finer than the study's finest has the
+    /// finest one's excess scaled down with `dx`; beyond the coarsest, extrapolated from the
+    /// two coarsest), less the table's. `None` without a grid study.
+    pub fn lattice_excess(&self, dx: f64) -> Option<ExcessDrag> {
+        let (a0, b0) = self.surge_at(0.0);
+        let mut points = vec![LatticeFit {
+            dx: 0.0,
+            a: a0,
+            b: b0,
+        }];
+        points.extend(self.grid_study.iter().copied());
+        if points.len() < 2 || !dx.is_finite() {
+            return None;
+        }
+        let upper = points
+            .partition_point(|p| p.dx < dx)
+            .clamp(1, points.len() - 1);
+        let (lo, hi) = (points[upper - 1], points[upper]);
+        let t = (dx - lo.dx) / (hi.dx - lo.dx);
+        Some(ExcessDrag {
+            a: lo.a + t * (hi.a - lo.a) - a0,
+            b: lo.b + t * (hi.b - lo.b) - b0,
+        })
     }
 
     /// Surge coefficients `(a, b)` for a given speed of the water across the surge axis.
@@ -219,6 +293,28 @@ mod tests {
             DampingTable::from_json("{"),
             Err(DampingTableError::Parse(_))
         ));
+    }
+
+    #[test]
+    fn the_lattice_excess_interpolates_the_grid_study_in_dx() {
+        let mut t = DampingTable::paper();
+        assert_eq!(t.lattice_excess(0.05), None);
+        let fit = |dx, a, b| LatticeFit { dx, a, b };
+        t.grid_study = vec![fit(0.025, 0.0, 38.2862), fit(0.05, 1.0, 58.2862)];
+        t.validate().unwrap();
+        let close =
+            |e: ExcessDrag, a: f64, b: f64| (e.a - a).abs() < 1e-12 && (e.b - b).abs() < 1e-12;
+        // on a grid of the study: its fit less the table's (a -0.0307, b 28.2862)
+        assert!(close(t.lattice_excess(0.05).unwrap(), 1.0307, 30.0));
+        assert!(close(t.lattice_excess(0.025).unwrap(), 0.0307, 10.0));
+        // between grids, and towards the table's own fit at dx = 0
+        assert!(close(t.lattice_excess(0.0375).unwrap(), 0.5307, 20.0));
+        assert!(close(t.lattice_excess(0.0125).unwrap(), 0.01535, 5.0));
+        // beyond the coarsest: the two coarsest grids' line
+        assert!(close(t.lattice_excess(0.075).unwrap(), 2.0307, 50.0));
+        assert_eq!(DampingTable::from_json(&t.to_json()).unwrap(), t);
+        t.grid_study.swap(0, 1);
+        assert_eq!(t.validate(), Err(DampingTableError::GridStudy));
     }
 
     proptest::proptest! {

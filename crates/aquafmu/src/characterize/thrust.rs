@@ -12,7 +12,7 @@ use std::time::Instant;
 use anyhow::Context;
 use nalgebra::Vector3;
 use plotters::prelude::*;
-use robot::damping::{damping_force, DampingTable};
+use robot::damping::{damping_force, DampingTable, ExcessDrag};
 use robot::surrogate::{Plant, PlantConfig};
 use robot_lbm::plant::{LbmPlant, LbmPlantConfig};
 use serde::{Deserialize, Serialize};
@@ -20,10 +20,10 @@ use serde::{Deserialize, Serialize};
 use crate::plot::{axes, canvas, dot_mark, legend, line_mark, PALETTE};
 use crate::validate;
 
-/// The IB-LBM characterisation's damping table, built in so that the command runs from any
-/// directory (rebuild after `aquafmu cfd characterize` rewrites it).
-const CHARACTERISED_TABLE: &str =
-    include_str!("../../../../results/characterize/damping_table.json");
+/// Heading hold of the IB-LBM robot, N·m/rad and N·m·s/rad: about 0.5 rad/s and a damping
+/// ratio near 1 for its yaw inertia with the fluid's of about 0.2 kg·m².
+const HEADING_STIFFNESS: f64 = 0.05;
+const HEADING_DAMPING: f64 = 0.2;
 
 /// Options of `aquafmu cfd thrust`.
 #[derive(clap::Args, Clone)]
@@ -105,7 +105,45 @@ struct ThrustReport {
     drift_last_quarter: f64,
     lattice_dt_s: f64,
     table: String,
+    /// The lattice's excess drag given back to the IB-LBM robot (the table's grid study).
+    excess_drag: ExcessDrag,
     wall_seconds: f64,
+}
+
+/// One sample of a thrust run: `(t, u_lbm, u_surrogate, f_hydro_x_lbm, x_lbm)`.
+type Row = (f64, f64, f64, f64, f64);
+
+/// One thrust run of both plants, sampled every 0.05 s.
+fn run_side_by_side(
+    plant: &mut LbmPlant,
+    surrogate: &mut Plant,
+    args: &ThrustArgs,
+) -> anyhow::Result<Vec<Row>> {
+    let h = 0.05;
+    let n = (args.duration / h).round() as usize;
+    let mut rows = Vec::with_capacity(n);
+    for k in 0..n {
+        // nothing holds a free robot's heading and the thrust turns with it (0.06-0.38 rad in
+        // 120 s): a yaw moment holds it straight, as the towing tunnel holds the towed robot
+        let (psi, r) = (plant.eta().z, plant.nu().z);
+        plant.set_command(Vector3::new(
+            args.force,
+            0.0,
+            -HEADING_STIFFNESS * psi - HEADING_DAMPING * r,
+        ));
+        plant
+            .advance(h)
+            .with_context(|| format!("IB-LBM thrust run at t = {:.2} s", k as f64 * h))?;
+        surrogate.advance(h)?;
+        rows.push((
+            (k + 1) as f64 * h,
+            plant.nu().x,
+            surrogate.state().nu.x,
+            plant.hydro_force().x,
+            plant.eta().x,
+        ));
+    }
+    Ok(rows)
 }
 
 /// The speed at which `a u + b u|u|` balances `force`.
@@ -144,10 +182,16 @@ pub fn thrust(args: &ThrustArgs, json: bool, max_memory: Option<f64>) -> anyhow:
             DampingTable::from_json(&text)
                 .with_context(|| format!("reading the damping table {}", path.display()))?
         }
-        None => DampingTable::from_json(CHARACTERISED_TABLE)
-            .context("the built-in damping table (results/characterize/damping_table.json)")?,
+        None => super::characterised_table(),
     };
     let cells = config.cells().iter().product();
+    // the plant FMU's rule: the lattice's excess drag that the table's grid study measured
+    // at this Δx is given back (robot_lbm::plant, "Coarse lattices")
+    let config = LbmPlantConfig {
+        excess_drag: table.lattice_excess(args.dx).unwrap_or_default(),
+        ..config
+    };
+    let excess_drag = config.excess_drag;
     let mut plant = LbmPlant::new(config, 0.0)?;
     let command = Vector3::new(args.force, 0.0, 0.0);
     plant.set_command(command);
@@ -159,23 +203,8 @@ pub fn thrust(args: &ThrustArgs, json: bool, max_memory: Option<f64>) -> anyhow:
         0.0,
     )?;
     surrogate.set_command(command);
-    let h = 0.05;
-    let n = (args.duration / h).round() as usize;
     let start = Instant::now();
-    let mut rows = Vec::with_capacity(n);
-    for k in 0..n {
-        plant
-            .advance(h)
-            .with_context(|| format!("IB-LBM thrust run at t = {:.2} s", k as f64 * h))?;
-        surrogate.advance(h)?;
-        rows.push((
-            (k + 1) as f64 * h,
-            plant.nu().x,
-            surrogate.state().nu.x,
-            plant.hydro_force().x,
-            plant.eta().x,
-        ));
-    }
+    let rows = run_side_by_side(&mut plant, &mut surrogate, args)?;
     let wall_seconds = start.elapsed().as_secs_f64();
     let tail = &rows[rows.len() * 3 / 4..];
     let steady = tail.iter().map(|r| r.1).sum::<f64>() / tail.len() as f64;
@@ -223,6 +252,7 @@ pub fn thrust(args: &ThrustArgs, json: bool, max_memory: Option<f64>) -> anyhow:
         drift_last_quarter: drift,
         lattice_dt_s: plant.dt(),
         table: table.source.clone(),
+        excess_drag,
         wall_seconds,
     };
     if json {
@@ -366,11 +396,7 @@ fn plot_steady(
     )
 }
 
-fn plot(
-    path: &std::path::Path,
-    force: f64,
-    rows: &[(f64, f64, f64, f64, f64)],
-) -> anyhow::Result<()> {
+fn plot(path: &std::path::Path, force: f64, rows: &[Row]) -> anyhow::Result<()> {
     let t_max = rows.last().map_or(1.0, |r| r.0);
     let u_max = rows.iter().map(|r| r.1.max(r.2)).fold(0.0, f64::max) * 1.15 + 1e-3;
     speed_chart(

@@ -11,7 +11,6 @@ use std::time::Instant;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector3;
-use robot::damping::DampingTable;
 use robot::surrogate::surrogate_hydro_force;
 use serde::{Deserialize, Serialize};
 
@@ -288,7 +287,8 @@ fn add_errors(recording: &mut Recording, scenario: &Scenario) -> anyhow::Result<
         .zip(&references)
         .map(|(y, reference)| y - reference.y)
         .collect();
-    let damping = DampingTable::paper();
+    // the plant FMU's own table (its resources are this file)
+    let damping = crate::characterize::characterised_table();
     let still_water: Vec<Vector3<f64>> = (0..time.len())
         .map(|k| surrogate_hydro_force(&damping, &Vector3::new(u[k], v[k], r[k])))
         .collect();
