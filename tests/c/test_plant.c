@@ -25,9 +25,9 @@
 #include "aquafmu_fmi2.h"
 #include "plant_variables.h"
 
-/* Still-water surge damping of the paper (Eq. 37): a*u + b*u*|u| = X at terminal speed. */
-#define DAMPING_A (-0.0307)
-#define DAMPING_B 28.2862
+/* Still-water surge damping of the FMU's own table (read_still_water): a*u + b*u*|u| = X at
+ * terminal speed. */
+static double damping_a, damping_b;
 #define THRUST_X 1.0
 #define STEP 0.05
 #define STEPS 1000
@@ -155,9 +155,9 @@ static void test_run(const Api *api) {
     check(run(api, c, 0, STEPS), "1000 steps of 0.05 s succeed");
 
     double u = get(api, c, VR_U), v = get(api, c, VR_V), r = get(api, c, VR_R), x = get(api, c, VR_X);
-    double expected = (-DAMPING_A + sqrt(DAMPING_A * DAMPING_A + 4.0 * DAMPING_B * THRUST_X)) / (2.0 * DAMPING_B);
-    printf("terminal surge speed %.6f m/s, analytic %.6f m/s (a = %g, b = %g, X = %g N)\n", u, expected, DAMPING_A,
-           DAMPING_B, THRUST_X);
+    double expected = (-damping_a + sqrt(damping_a * damping_a + 4.0 * damping_b * THRUST_X)) / (2.0 * damping_b);
+    printf("terminal surge speed %.6f m/s, analytic %.6f m/s (a = %g, b = %g, X = %g N)\n", u, expected, damping_a,
+           damping_b, THRUST_X);
     check(fabs(u - expected) < 0.01 * expected, "terminal surge speed within 1 % of the root of a*u + b*u^2 = X");
     check(fabs(v) < 1e-9 && fabs(r) < 1e-9, "pure surge thrust causes no sway or yaw");
     check(x > expected * (STEP * STEPS - 10.0) && x < expected * STEP * STEPS, "distance travelled fits the speed");
@@ -297,6 +297,30 @@ static void test_two_fmus_in_one_process(const char *plant_library_path, const c
 }
 #endif
 
+/* The still-water surge fit of the unpacked FMU's resources/damping_table.json: the first "a"
+ * and "b" after "surge" (the table is sorted by cross-flow speed, still water first). */
+static int read_still_water(const char *fmu_dir, double *a, double *b) {
+    char path[4096];
+    snprintf(path, sizeof path, "%s/resources/damping_table.json", fmu_dir);
+    FILE *file = fopen(path, "rb");
+    if (!file) {
+        return -1;
+    }
+    static char text[1 << 16];
+    size_t n = fread(text, 1, sizeof text - 1, file);
+    fclose(file);
+    text[n] = '\0';
+    const char *surge = strstr(text, "\"surge\"");
+    const char *pa = surge ? strstr(surge, "\"a\":") : NULL;
+    const char *pb = surge ? strstr(surge, "\"b\":") : NULL;
+    if (!pa || !pb) {
+        return -1;
+    }
+    *a = strtod(pa + 4, NULL);
+    *b = strtod(pb + 4, NULL);
+    return 0;
+}
+
 int main(int argc, char **argv) {
     if (argc != 2 && argc != 3) {
         fprintf(stderr, "usage: %s <unpacked-plant-fmu> [<unpacked-controller-fmu>]\n", argv[0]);
@@ -305,6 +329,8 @@ int main(int argc, char **argv) {
     char library_path[4096];
     snprintf(library_path, sizeof library_path, "%s/binaries/linux64/aquafmu_plant.so", argv[1]);
     snprintf(resource_uri, sizeof resource_uri, "file://%s/resources", argv[1]);
+    check(read_still_water(argv[1], &damping_a, &damping_b) == 0 && damping_b > 0.0,
+          "the damping table in resources/ gives the still-water fit");
 
     void *library = dlopen(library_path, RTLD_NOW | RTLD_LOCAL);
     check(library != NULL, "dlopen the plant library");
