@@ -663,12 +663,12 @@ pub fn resolve(raw: [i64; 3], size: [usize; 3], faces: &[Boundary; 6]) -> Option
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::{Collision, FluidConfig, PhysicalParams, Units};
 
     /// A periodic box of water (Δx = 1 cm) moving uniformly with `u` [m/s].
-    fn uniform_box(u: [f64; 3]) -> Fluid<f64> {
+    pub(crate) fn uniform_box(u: [f64; 3]) -> Fluid<f64> {
         let units = Units::new(PhysicalParams {
             viscosity: 1e-3,
             density: 1000.0,

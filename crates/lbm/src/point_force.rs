@@ -122,37 +122,14 @@ impl PointForces {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fluid::Boundary;
-    use crate::{Collision, FluidConfig, PhysicalParams, Units};
-
-    fn periodic_box(u: [f64; 3]) -> Fluid<f64> {
-        let units = Units::new(PhysicalParams {
-            viscosity: 1e-3,
-            density: 1000.0,
-            dx: 0.01,
-            max_velocity: 0.2,
-            max_lattice_velocity: 0.05,
-        })
-        .unwrap();
-        let mut fluid = Fluid::new(FluidConfig {
-            size: [12, 10, 8],
-            units,
-            collision: Collision::BGK,
-            faces: [Boundary::Periodic; 6],
-            body_force: [0.0; 3],
-            mach_limit: 0.5,
-        })
-        .unwrap();
-        fluid.initialise(|_| u);
-        fluid
-    }
+    use crate::ibm::tests::uniform_box;
 
     /// A uniform stream is sampled exactly (partition of unity, also across a periodic face),
     /// and a spread force changes the fluid's momentum by exactly its impulse per step.
     #[test]
     fn samples_a_stream_and_spreads_the_impulse() {
         let u = [0.1, -0.03, 0.02];
-        let mut fluid = periodic_box(u);
+        let mut fluid = uniform_box(u);
         let points = [[0.053, 0.047, 0.031], [0.001, 0.099, 0.079]];
         let mut forces = PointForces::default();
         for v in forces.sample(&fluid, &points).unwrap() {
