@@ -3,9 +3,10 @@
 //! # Memory layout and streaming (AA pattern, one lattice)
 //!
 //! One array of populations, plane-blocked structure of arrays padded with a one-cell halo on
-//! every side: index `((z' · 19 + q) · ny' + y') · nx' + x'` with `x' = x + 1`, `nx' = nx + 2`
+//! every side: index `(z' · 19 + q) · s + y' · nx' + x'` with `x' = x + 1`, `nx' = nx + 2`
 //! (same for y, z). A *slot-plane* is the contiguous `nx' · ny'` array of one direction `q` in
-//! one padded plane `z'`.
+//! one padded plane `z'`; the stride `s` between slot-planes is `nx' · ny'` rounded up so that
+//! slot-planes do not alias in the cache (`grid`).
 //!
 //! Streaming is in place, alternating two access patterns (Bailey et al. 2009, "AA"):
 //! - **even step** (`steps` even before it): cell `x` reads `f_q` from its own slot `q`,
@@ -137,9 +138,9 @@ impl<R: Real> Fluid<R> {
             .checked_mul(ny)
             .and_then(|v| v.checked_mul(nz))
             .ok_or_else(too_large)?;
-        let padded = (nx + 2)
-            .checked_mul(ny + 2)
-            .and_then(|v| v.checked_mul((nz + 2) * Q))
+        let grid = Grid::new(config.size, core::mem::size_of::<R>()).ok_or_else(too_large)?;
+        let padded = grid
+            .len()
             .filter(|&n| u32::try_from(n).is_ok())
             .ok_or_else(too_large)?;
         for axis in 0..3 {
@@ -177,7 +178,6 @@ impl<R: Real> Fluid<R> {
             }
         }
         let sponge = SpongeProfile::new(config.size, &units, None);
-        let grid = Grid::new(config.size);
         let mut fluid = Self {
             grid,
             pull: grid.pull_offsets(),
