@@ -15,7 +15,7 @@
 //!    not apply themselves ([`super::task_links`]), which bring the halo planes to the
 //!    previous step as the link pass after a step does for the whole lattice.
 //!
-//! *Y bands.* Where the `DEPTH + 2` live planes exceed [`WINDOW_BYTES`] (256³ and up) and
+//! *Y bands.* Where the `DEPTH + 2` live planes exceed [`WINDOW_BYTES`] (192³ and up) and
 //! the x and y faces are periodic, the wavefront runs on one y band of rows at a time, so the
 //! live window is `DEPTH + 2` planes of a band. A band is skewed by one row per step: band
 //! `b` of rows `Y_b .. Y_(b+1)` takes `Y_b - s .. Y_(b+1) - s` at step `s`, so it needs of
@@ -63,7 +63,7 @@ use crate::lattice::Q;
 use crate::{LbmError, Real};
 
 /// Time steps per blocked pass.
-pub const DEPTH: usize = 4;
+pub const DEPTH: usize = 8;
 
 /// The cache the live planes of the wavefronts should fit in: above it, the planes are cut
 /// into y bands (module docs).
@@ -510,26 +510,70 @@ mod tests {
         let mut walls_x = periodic;
         walls_x[0] = Boundary::NoSlip;
         walls_x[1] = Boundary::NoSlip;
+        // the fewest rows of a band
+        const B: usize = 2 * DEPTH;
         for threads in [1, 2, 3] {
-            same_as_per_step::<f32>([12, 25, 31], periodic, Collision::BGK, threads, true, 1);
-            // y bands of 8 rows (the fewest), and of 9 and 10
-            same_as_per_step::<f32>([12, 25, 31], periodic, Collision::BGK, threads, true, 3);
-            same_as_per_step::<f32>([10, 37, 20], periodic, Collision::BGK, threads, true, 4);
+            same_as_per_step::<f32>(
+                [12, 3 * B + 1, 31],
+                periodic,
+                Collision::BGK,
+                threads,
+                true,
+                1,
+            );
+            // y bands of B rows (the fewest) and one more, and of B + 1 and B + 2
+            same_as_per_step::<f32>(
+                [12, 3 * B + 1, 31],
+                periodic,
+                Collision::BGK,
+                threads,
+                true,
+                3,
+            );
+            same_as_per_step::<f32>(
+                [10, 4 * B + 5, 20],
+                periodic,
+                Collision::BGK,
+                threads,
+                true,
+                4,
+            );
         }
-        same_as_per_step::<f64>([12, 17, 24], periodic, Collision::BGK, 2, true, 1);
-        same_as_per_step::<f64>([12, 16, 24], periodic, Collision::BGK, 2, true, 2);
-        same_as_per_step::<f32>([9, 16, 20], periodic, Collision::trt_les(0.16), 2, true, 1);
-        same_as_per_step::<f32>([9, 40, 20], periodic, Collision::trt_les(0.16), 2, true, 5);
-        same_as_per_step::<f64>([12, 19, 22], walls_z, Collision::TRT, 2, true, 1);
-        same_as_per_step::<f64>([12, 33, 22], walls_z, Collision::TRT, 2, true, 4);
+        same_as_per_step::<f64>([12, B + 1, 24], periodic, Collision::BGK, 2, true, 1);
+        same_as_per_step::<f64>([12, 2 * B, 24], periodic, Collision::BGK, 2, true, 2);
+        same_as_per_step::<f32>(
+            [9, 2 * B, 20],
+            periodic,
+            Collision::trt_les(0.16),
+            2,
+            true,
+            1,
+        );
+        same_as_per_step::<f32>(
+            [9, 5 * B, 20],
+            periodic,
+            Collision::trt_les(0.16),
+            2,
+            true,
+            5,
+        );
+        same_as_per_step::<f64>([12, B + 3, 22], walls_z, Collision::TRT, 2, true, 1);
+        same_as_per_step::<f64>([12, 4 * B + 1, 22], walls_z, Collision::TRT, 2, true, 4);
         // too few rows for a band per thread: whole planes on one thread; on two, one step
         // at a time
-        same_as_per_step::<f64>([12, 10, 22], periodic, Collision::TRT, 1, true, 1);
-        same_as_per_step::<f64>([12, 10, 22], periodic, Collision::TRT, 2, true, 1);
+        same_as_per_step::<f64>([12, B + 2, 22], periodic, Collision::TRT, 1, true, 1);
+        same_as_per_step::<f64>([12, B + 2, 22], periodic, Collision::TRT, 2, true, 1);
         // links through the x walls in every plane: one step at a time
-        same_as_per_step::<f32>([12, 10, 22], walls_x, Collision::BGK, 2, false, 1);
+        same_as_per_step::<f32>([12, B + 2, 22], walls_x, Collision::BGK, 2, false, 1);
         // too few planes for a pass
-        same_as_per_step::<f32>([12, 10, 9], periodic, Collision::BGK, 2, false, 1);
+        same_as_per_step::<f32>(
+            [12, B + 2, 2 * DEPTH + 1],
+            periodic,
+            Collision::BGK,
+            2,
+            false,
+            1,
+        );
     }
 
     /// Y bands only with periodic x and y faces, and only where the window is exceeded.
@@ -539,24 +583,27 @@ mod tests {
         let mut walls_y = periodic;
         walls_y[2] = Boundary::NoSlip;
         walls_y[3] = Boundary::NoSlip;
-        let fluid = boxed::<f32>([30, 64, 20], periodic, Collision::BGK);
-        // 19 × 32 × 4 bytes a row, 6 live planes: 14592 bytes per live row
-        assert_eq!(fluid.y_bands(14592 * 64), 1);
-        assert_eq!(fluid.y_bands(14592 * 16), 4);
-        assert_eq!(fluid.y_bands(14592 * 20), 4);
-        assert_eq!(fluid.y_bands(14592 * 40), 2);
+        // 8 bands of the fewest rows
+        let ny = 16 * DEPTH;
+        let fluid = boxed::<f32>([30, ny, 20], periodic, Collision::BGK);
+        // 19 × 32 × 4 bytes a row, DEPTH + 2 live planes
+        let row = 2432 * (DEPTH + 2);
+        assert_eq!(fluid.y_bands(row * ny), 1);
+        assert_eq!(fluid.y_bands(row * ny / 4), 4);
+        assert_eq!(fluid.y_bands(row * (ny / 4 + 4)), 4);
+        assert_eq!(fluid.y_bands(row * ny * 5 / 8), 2);
         assert_eq!(fluid.y_bands(1), 8);
         // on more threads, bands for each one's share of the window, a multiple of them
-        assert_eq!(fluid.lane_bands(14592 * 64, 1), Some(1));
-        assert_eq!(fluid.lane_bands(14592 * 64, 2), Some(2));
-        assert_eq!(fluid.lane_bands(14592 * 40, 2), Some(4));
-        assert_eq!(fluid.lane_bands(14592 * 48, 3), Some(6));
-        let fluid = boxed::<f32>([30, 64, 20], walls_y, Collision::BGK);
+        assert_eq!(fluid.lane_bands(row * ny, 1), Some(1));
+        assert_eq!(fluid.lane_bands(row * ny, 2), Some(2));
+        assert_eq!(fluid.lane_bands(row * ny * 5 / 8, 2), Some(4));
+        assert_eq!(fluid.lane_bands(row * ny * 3 / 4, 3), Some(6));
+        let fluid = boxed::<f32>([30, ny, 20], walls_y, Collision::BGK);
         assert_eq!(fluid.y_bands(1), 1);
         // one lane: one thread only
         assert_eq!(fluid.lane_bands(1, 1), Some(1));
-        assert_eq!(fluid.lane_bands(14592 * 64, 2), None);
-        let fluid = boxed::<f32>([30, 15, 20], periodic, Collision::BGK);
+        assert_eq!(fluid.lane_bands(row * ny, 2), None);
+        let fluid = boxed::<f32>([30, 4 * DEPTH - 1, 20], periodic, Collision::BGK);
         assert_eq!(fluid.lane_bands(1, 2), None);
     }
 
@@ -576,7 +623,14 @@ mod tests {
     /// of the step before it that it reads (wrapping), in y bands or not.
     #[test]
     fn the_schedule_covers_every_step_once_in_dependency_order() {
-        for (ny, nz, bands) in [(9, 10, 1), (16, 11, 2), (25, 24, 3), (37, 10, 4)] {
+        let (b, least) = (2 * DEPTH, 2 * DEPTH + 2);
+        let cases = [
+            (b + 1, least, 1),
+            (2 * b, least + 1, 2),
+            (3 * b + 1, 24, 3),
+            (4 * b + 5, least, 4),
+        ];
+        for (ny, nz, bands) in cases {
             let mut done = vec![vec![[false; DEPTH]; ny]; nz];
             for Task { s, z, rows } in schedule(nz, bands) {
                 for y in cell_rows(rows, s, ny).into_iter().flatten() {
@@ -607,7 +661,8 @@ mod tests {
     /// padded planes `z ..= z + 2`) is among those, so the two run in the serial order.
     #[test]
     fn lanes_run_tasks_that_share_a_slot_plane_in_the_serial_order() {
-        for (nz, bands) in [(10, 2), (11, 2), (24, 3), (31, 4), (64, 8)] {
+        let least = 2 * DEPTH + 2;
+        for (nz, bands) in [(least, 2), (least + 1, 2), (24, 3), (31, 4), (64, 8)] {
             let lanes = lanes(nz, bands);
             let waits: Vec<Vec<usize>> = (1..lanes.len())
                 .map(|l| needs(&lanes[l], &lanes[l - 1]))
