@@ -512,32 +512,14 @@ mod tests {
         walls_x[1] = Boundary::NoSlip;
         // the fewest rows of a band
         const B: usize = 2 * DEPTH;
+        let bgk = |size, threads, bands| {
+            same_as_per_step::<f32>(size, periodic, Collision::BGK, threads, true, bands)
+        };
         for threads in [1, 2, 3] {
-            same_as_per_step::<f32>(
-                [12, 3 * B + 1, 31],
-                periodic,
-                Collision::BGK,
-                threads,
-                true,
-                1,
-            );
+            bgk([12, 3 * B + 1, 31], threads, 1);
             // y bands of B rows (the fewest) and one more, and of B + 1 and B + 2
-            same_as_per_step::<f32>(
-                [12, 3 * B + 1, 31],
-                periodic,
-                Collision::BGK,
-                threads,
-                true,
-                3,
-            );
-            same_as_per_step::<f32>(
-                [10, 4 * B + 5, 20],
-                periodic,
-                Collision::BGK,
-                threads,
-                true,
-                4,
-            );
+            bgk([12, 3 * B + 1, 31], threads, 3);
+            bgk([10, 4 * B + 5, 20], threads, 4);
         }
         same_as_per_step::<f64>([12, B + 1, 24], periodic, Collision::BGK, 2, true, 1);
         same_as_per_step::<f64>([12, 2 * B, 24], periodic, Collision::BGK, 2, true, 2);
