@@ -14,7 +14,8 @@
 //! `S_i = w_i [3 (c_i - u) + 9 (c_i·u) c_i]·F`, added as `(1 - ω⁺/2) S⁺ + (1 - ω⁻/2) S⁻`,
 //! with the velocity `u = (Σ c_i f_i + F/2)/ρ` (Eq. 16).
 //!
-//! Smagorinsky LES: the strain rate is local in LBM, `Π^neq = Σ c_i c_i (g_i - g_i^eq)`,
+//! Smagorinsky LES: the strain rate is local in LBM, `Π^neq = Σ c_i c_i (g_i - g_i^eq)`, which
+//! is `Σ c_i c_i g_i - (ρ - 1)/3 I - ρ u u` (the second moment of the D3Q19 equilibrium),
 //! `Q = √(Π^neq : Π^neq)`, `|S| = 3 Q / (√2 ρ τ)` (Hou et al. 1996). The viscosity is the larger
 //! of the molecular one and Smagorinsky's `(C_s Δx)² |S|`, not their sum: the eddy viscosity
 //! stands for the dissipation of the scales the grid does not resolve, and where it is below
@@ -137,6 +138,11 @@ pub(crate) struct KernelParams<R> {
     pub tau0: R,
     /// `18 √2 C_s²`.
     pub les_coefficient: R,
+    /// Half the largest `Π^neq : Π^neq / ρ²` at which `τ_S ≤ τ₀`: below it [`collide`] takes
+    /// `τ = τ₀` without the square roots.
+    pub les_quiet: R,
+    /// `1/τ₀` and TRT's `ω⁻` at `τ₀`, in storage precision as the kernel computes them.
+    pub les_quiet_omega: [R; 2],
     /// Λ of TRT (used with LES, where ω⁻ follows the local τ).
     pub magic: R,
     /// Largest admitted `u²` (Mach limit).
@@ -151,11 +157,21 @@ impl<R: Real> KernelParams<R> {
             Operator::Trt { magic } => (1.0 / (magic / (tau - 0.5) + 0.5), magic),
         };
         let c = collision.smagorinsky.unwrap_or(0.0);
+        let les_coefficient = 18.0 * core::f64::consts::SQRT_2 * c * c;
+        // τ_S ≤ τ₀ ⇔ C' √(Π^neq : Π^neq) / ρ ≤ 4 τ₀ (τ₀ - 1/2) with C' = 18 √2 C_s² (module
+        // docs); half of that bound on Π^neq : Π^neq keeps the rounded τ_S clear of τ₀
+        let bound = 4.0 * tau * (tau - 0.5) / les_coefficient.max(f64::MIN_POSITIVE);
+        let (tau0, half) = (R::of(tau), R::of(0.5));
         Self {
             omega_plus: R::of(omega_plus),
             omega_minus: R::of(omega_minus),
-            tau0: R::of(tau),
-            les_coefficient: R::of(18.0 * core::f64::consts::SQRT_2 * c * c),
+            tau0,
+            les_coefficient: R::of(les_coefficient),
+            les_quiet: R::of(0.5 * bound * bound),
+            les_quiet_omega: [
+                R::ONE / tau0,
+                R::ONE / (R::of(magic) / (tau0 - half) + half),
+            ],
             magic: R::of(magic),
             u2_limit: R::of(mach_limit * mach_limit / 3.0),
         }
@@ -298,15 +314,17 @@ pub(crate) fn collide<R: Real, S: Simd, const TRT: bool, const LES: bool, const 
     let jz = (d[2] + d[5]) - (d[6] - d[7]) - d[8];
     let inv_rho = one / rho;
     let [fx, fy, fz] = *force;
-    let (ux, uy, uz) = if FORCED {
-        (
-            fx.mul_add(f[0].constant(half), jx) * inv_rho,
-            fy.mul_add(f[0].constant(half), jy) * inv_rho,
-            fz.mul_add(f[0].constant(half), jz) * inv_rho,
-        )
+    // ρu = j + F/2 (Eq. 16)
+    let rho_u = if FORCED {
+        [
+            fx.mul_add(f[0].constant(half), jx),
+            fy.mul_add(f[0].constant(half), jy),
+            fz.mul_add(f[0].constant(half), jz),
+        ]
     } else {
-        (jx * inv_rho, jy * inv_rho, jz * inv_rho)
+        [jx, jy, jz]
     };
+    let (ux, uy, uz) = (rho_u[0] * inv_rho, rho_u[1] * inv_rho, rho_u[2] * inv_rho);
     let u2 = ux.mul_add(ux, uy.mul_add(uy, uz * uz));
     let outside = Lanes {
         simd: one.simd,
@@ -333,26 +351,38 @@ pub(crate) fn collide<R: Real, S: Simd, const TRT: bool, const LES: bool, const 
         ((rho45 * scale * w) * cu[p]).mul_add(cu[p], base * scale * w)
     };
     let (omega_plus, omega_minus) = if LES {
-        let two = one + one;
-        let s: [Lanes<R, S>; 9] = per_pair!(|p| sum[p] - sym(p, two));
-        let pxx = s[0] + s[3] + s[4] + s[5] + s[6];
-        let pyy = s[1] + s[3] + s[4] + s[7] + s[8];
-        let pzz = s[2] + s[5] + s[6] + s[7] + s[8];
-        let pxy = s[3] - s[4];
-        let pxz = s[5] - s[6];
-        let pyz = s[7] - s[8];
+        // -Π^neq = Σ c c g^eq - Σ c c g with the D3Q19 equilibrium's second moment
+        // Σ c c g^eq = (ρ - 1)/3 I + ρ u u (the sign drops out of Π^neq : Π^neq)
+        let [jx, jy, jz] = rho_u;
+        let third = rho_dev * R::of(1.0 / 3.0);
+        // the pair sums of the edges in the xy, xz and yz planes
+        let (exy, exz, eyz) = (sum[3] + sum[4], sum[5] + sum[6], sum[7] + sum[8]);
+        let pxx = jx.mul_add(ux, third - (sum[0] + exy + exz));
+        let pyy = jy.mul_add(uy, third - (sum[1] + exy + eyz));
+        let pzz = jz.mul_add(uz, third - (sum[2] + exz + eyz));
+        let pxy = jx.mul_add(uy, sum[4] - sum[3]);
+        let pxz = jx.mul_add(uz, sum[6] - sum[5]);
+        let pyz = jy.mul_add(uz, sum[8] - sum[7]);
         let off = pxy.mul_add(pxy, pxz.mul_add(pxz, pyz * pyz));
         let pp = pxx.mul_add(pxx, pyy.mul_add(pyy, pzz.mul_add(pzz, off + off)));
-        let q = (pp.sqrt() * inv_rho)
-            .mul_add(one.constant(k.les_coefficient), one.constant(R::of(0.25)));
-        let tau = ((q.sqrt() + half) * half).max(one.constant(k.tau0));
-        let op = one / tau;
-        let om = if TRT {
-            one / (one.constant(k.magic) / (tau - half) + half)
+        // where the eddy viscosity is below the molecular one in every lane by a margin (most
+        // of a quiet far field), τ = τ₀ without the two square roots and the division
+        let quiet = (rho * rho).mul_add(one.constant(-k.les_quiet), pp);
+        if quiet.reduce_max() < R::ZERO {
+            let [op, om] = k.les_quiet_omega;
+            (one.constant(op), one.constant(if TRT { om } else { op }))
         } else {
-            op
-        };
-        (op, om)
+            let q = (pp.sqrt() * inv_rho)
+                .mul_add(one.constant(k.les_coefficient), one.constant(R::of(0.25)));
+            let tau = ((q.sqrt() + half) * half).max(one.constant(k.tau0));
+            let op = one / tau;
+            let om = if TRT {
+                one / (one.constant(k.magic) / (tau - half) + half)
+            } else {
+                op
+            };
+            (op, om)
+        }
     } else {
         (one.constant(k.omega_plus), one.constant(k.omega_minus))
     };
