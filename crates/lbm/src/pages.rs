@@ -131,6 +131,85 @@ impl<T: Pod> fmt::Debug for HugePageBuffer<T> {
     }
 }
 
+/// A fixed-length array that moves by whole elements over a larger [`HugePageBuffer`]
+/// without copying: the travelling lattice window's shift (`Fluid::shift`) moves every
+/// population by the same offset, which here moves only where the array starts. Derefs to
+/// the array.
+pub(crate) struct SlidingBuffer<T: Pod> {
+    buffer: HugePageBuffer<T>,
+    /// Where the array starts in `buffer`, in `0 ..= 2 · slack`.
+    start: usize,
+    len: usize,
+    slack: usize,
+}
+
+impl<T: Pod> SlidingBuffer<T> {
+    /// `len` zeros that can slide by up to `slack` elements either way before a copy.
+    pub(crate) fn zeroed(len: usize, slack: usize) -> Self {
+        let total = slack
+            .checked_mul(2)
+            .and_then(|s| s.checked_add(len))
+            .expect("capacity overflow");
+        Self {
+            buffer: HugePageBuffer::zeroed(total),
+            start: slack,
+            len,
+            slack,
+        }
+    }
+
+    /// Moves the contents by `by` elements towards the start: element `i` takes the value
+    /// element `i + by` had, for every `i` where both lie in the array; the `|by|` elements
+    /// at the far end take unspecified values. Usually that moves only the start; when the
+    /// start would leave the slack, the array is first copied back to the middle (once per
+    /// `slack` elements of travel), and a move beyond the slack is a copy.
+    pub(crate) fn slide(&mut self, by: isize) {
+        let distance = by.unsigned_abs();
+        if distance > self.slack {
+            let n = distance.min(self.len);
+            if by > 0 {
+                self.copy_within(n.., 0);
+            } else {
+                let kept = self.len - n;
+                self.copy_within(..kept, n);
+            }
+            return;
+        }
+        let target = self.start as isize + by;
+        if target < 0 || target as usize > 2 * self.slack {
+            let (start, len) = (self.start, self.len);
+            self.buffer.copy_within(start..start + len, self.slack);
+            self.start = self.slack;
+        }
+        self.start = self.start.wrapping_add_signed(by);
+    }
+}
+
+impl<T: Pod> Deref for SlidingBuffer<T> {
+    type Target = [T];
+
+    #[inline]
+    fn deref(&self) -> &[T] {
+        &self.buffer[self.start..self.start + self.len]
+    }
+}
+
+impl<T: Pod> DerefMut for SlidingBuffer<T> {
+    #[inline]
+    fn deref_mut(&mut self) -> &mut [T] {
+        &mut self.buffer[self.start..self.start + self.len]
+    }
+}
+
+impl<T: Pod> Clone for SlidingBuffer<T> {
+    fn clone(&self) -> Self {
+        Self {
+            buffer: self.buffer.clone(),
+            ..*self
+        }
+    }
+}
+
 /// The share of `data`'s resident memory on transparent huge pages: `AnonHugePages / Rss`
 /// summed over the mappings of `/proc/self/smaps` that overlap `data` (whole mappings, so
 /// a neighbour merged into the same mapping counts too). `None` without smaps (not Linux) or
@@ -231,6 +310,38 @@ mod tests {
             copy[len - 1] = -1.0;
             assert_eq!(original[len - 1], ((len - 1) % 1009) as f32 * 0.5);
         }
+    }
+
+    #[test]
+    fn a_sliding_buffer_moves_its_contents_like_a_copy() {
+        // slides within the slack, past it (a copy back to the middle first) and beyond it
+        let moves = [3, -5, 7, 7, -2, -9, -9, -9, 15, -40, 6, 0];
+        let (len, slack) = (30, 8);
+        let mut sliding = SlidingBuffer::<u32>::zeroed(len, slack);
+        for (i, v) in sliding.iter_mut().enumerate() {
+            *v = i as u32 + 1;
+        }
+        let mut reference: Vec<u32> = sliding.to_vec();
+        for (k, by) in moves.into_iter().enumerate() {
+            let before = reference.clone();
+            sliding.slide(by);
+            assert_eq!(sliding.len(), len);
+            for i in 0..len as isize {
+                if (0..len as isize).contains(&(i + by)) {
+                    reference[i as usize] = before[(i + by) as usize];
+                    assert_eq!(
+                        sliding[i as usize], reference[i as usize],
+                        "move {k} by {by}"
+                    );
+                } else {
+                    // the far end is unspecified: give both the same fresh values
+                    let fresh = 1000 * (k as u32 + 1) + i as u32;
+                    reference[i as usize] = fresh;
+                    sliding[i as usize] = fresh;
+                }
+            }
+        }
+        assert_eq!(&sliding.clone()[..], &reference[..]);
     }
 
     #[test]

@@ -73,8 +73,8 @@ struct Report {
     markers: usize,
     threads: usize,
     load_average: Option<f64>,
-    /// CRC-32 of the plant's whole state at the end ([`LbmPlant::save_state`]): equal between
-    /// two builds when a change to the plant is bit-identical.
+    /// CRC-32 of the plant's state at the end (its scalars and every cell's populations,
+    /// [`state_hash`]): equal between two builds when a change to the plant is bit-identical.
     state_hash: String,
 }
 
@@ -128,6 +128,27 @@ impl PhaseClock {
 }
 
 /// Runs `aquafmu bench plant`.
+/// The CRC-32 of the plant's state at the end, to check that a change of the code leaves the
+/// results bit for bit: the scalars (time, body, measurements) and every cell's populations as
+/// the next step reads them, not the array's slots that hold none (a layout change or the
+/// window's shift may leave other values there).
+fn state_hash(plant: &LbmPlant) -> u32 {
+    let mut hasher = crc32fast::Hasher::new();
+    hasher.update(&serde_json::to_vec(plant.scalars()).expect("the scalars always serialise"));
+    let fluid = plant.fluid();
+    let [nx, ny, nz] = fluid.config().size;
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                for value in fluid.pulled([x, y, z]) {
+                    hasher.update(&value.to_le_bytes());
+                }
+            }
+        }
+    }
+    hasher.finalize()
+}
+
 pub fn run(json: bool, dx: f64) -> anyhow::Result<()> {
     let config = LbmPlantConfig::experiments(dx);
     let cells: usize = config.cells().iter().product();
@@ -191,7 +212,7 @@ pub fn run(json: bool, dx: f64) -> anyhow::Result<()> {
         markers: plant.body().markers().len(),
         threads: rayon::current_num_threads(),
         load_average: super::load_average(),
-        state_hash: format!("{:08x}", crc32fast::hash(&plant.save_state())),
+        state_hash: format!("{:08x}", state_hash(&plant)),
     };
     if json {
         println!("{}", serde_json::to_string(&report)?);

@@ -125,8 +125,9 @@ impl<R: Real> Fluid<R> {
 
     /// Post-streaming (pre-collision) populations of a fluid cell, boundaries applied: a direct
     /// read in either parity (after an odd step from the cell's own slots, after an even step
-    /// from the neighbours' swapped slots and the filled halo).
-    pub(crate) fn pulled(&self, cell: [usize; 3]) -> [f64; Q] {
+    /// from the neighbours' swapped slots and the filled halo), in the stored deviation form
+    /// `f_q - w_q`: with the step count, the state that the next step continues from.
+    pub fn pulled(&self, cell: [usize; 3]) -> [f64; Q] {
         let base = self.grid.at(0, signed(cell));
         let offsets = &self.pull[usize::from(self.steps % 2 == 1)];
         let f = &self.f[..];

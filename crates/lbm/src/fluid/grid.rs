@@ -8,9 +8,7 @@ pub(super) struct Grid {
     pub(super) size: [usize; 3],
     /// Padded row length `nx + 2`.
     pub(super) px: usize,
-    /// Padded rows per slot-plane `ny + 2`.
-    pub(super) py: usize,
-    /// Elements from one slot-plane to the next: its `px · py` values and unused padding
+    /// Elements from one slot-plane to the next: its `px · (ny + 2)` values and unused padding
     /// (see [`STRIDE_RESIDUE_BYTES`]).
     stride: usize,
 }
@@ -23,7 +21,6 @@ impl Grid {
         Some(Self {
             size,
             px,
-            py,
             stride: slot_plane_stride(px.checked_mul(py)?, element_bytes)?,
         })
     }
@@ -109,7 +106,7 @@ mod tests {
     fn large_slot_planes_start_17_lines_apart_modulo_4_kib() {
         for (size, bytes) in [([256, 256, 4], 4), ([192, 192, 4], 8), ([254, 100, 4], 4)] {
             let grid = Grid::new(size, bytes).unwrap();
-            let (values, stride) = (grid.px * grid.py, grid.slot_plane());
+            let (values, stride) = (grid.px * (size[1] + 2), grid.slot_plane());
             assert!(stride >= values && (stride - values) * bytes < ALIAS_PERIOD_BYTES);
             assert_eq!(
                 stride * bytes % ALIAS_PERIOD_BYTES,
@@ -126,7 +123,7 @@ mod tests {
     fn cell_indices_stay_inside_their_slot_plane() {
         let grid = Grid::new([254, 254, 3], 4).unwrap();
         let last = grid.at(4, [254, 254, 0]);
-        assert_eq!(last, (Q + 4) * grid.slot_plane() + grid.px * grid.py - 1);
+        assert_eq!(last, (Q + 4) * grid.slot_plane() + grid.px * 256 - 1);
         let offsets = grid.pull_offsets();
         assert_eq!(offsets[0][7], 7 * grid.slot_plane() as isize);
     }

@@ -27,7 +27,9 @@
 //! the span's tail with masked loads and stores. The instruction set is picked at run time
 //! ([`pulp::Arch::dispatch`]: AVX-512, AVX2 + FMA, or the scalar baseline). The periodic rows
 //! and row ends of a task's slot-planes are copied by the task itself while they are in cache.
-//! The lattice lives on 2 MiB pages ([`crate::HugePageBuffer`]).
+//! The lattice lives on 2 MiB pages ([`crate::HugePageBuffer`]); a lattice whose x and y faces
+//! are open keeps some slack around it there, so that [`Fluid::shift`] moves where the array
+//! starts instead of copying it.
 //!
 //! # Boundaries (pull form, link-wise, walls half-way between nodes)
 //!
@@ -71,7 +73,7 @@ pub use config::{Boundary, Faces, FluidConfig, Sponge};
 pub use diagnostics::{Fields, Moments};
 
 use crate::lattice::{opposite, C, Q, W};
-use crate::pages::HugePageBuffer;
+use crate::pages::SlidingBuffer;
 use crate::{LbmError, Real, Units};
 use grid::{shifted, signed, Grid};
 use links::LinkPass;
@@ -86,6 +88,18 @@ fn equilibrium_deviation(q: usize, u: [f64; 3]) -> f64 {
     W[q] * (3.0 * cu + 4.5 * cu * cu - 1.5 * u2)
 }
 
+/// How far the population array of a lattice can slide without a copy ([`Fluid::shift`]):
+/// 1 MiB each way (thousands of cells of travel across the rows of the plant's window), at
+/// most the array's length; none for a lattice that cannot shift (periodic x or y faces).
+fn shift_slack(faces: &Faces, len: usize, element_bytes: usize) -> usize {
+    const SLACK_BYTES: usize = 1 << 20;
+    if faces[..4].contains(&Boundary::Periodic) {
+        0
+    } else {
+        (SLACK_BYTES / element_bytes).min(len)
+    }
+}
+
 /// A D3Q19 lattice with storage precision `R`.
 pub struct Fluid<R: Real> {
     config: FluidConfig,
@@ -93,7 +107,7 @@ pub struct Fluid<R: Real> {
     /// [`Grid::pull_offsets`], for [`Self::pulled`].
     pull: [[isize; Q]; 2],
     /// The populations, padded, layout of the module docs, on 2 MiB pages where granted.
-    f: HugePageBuffer<R>,
+    f: SlidingBuffer<R>,
     /// Force density field (lattice units), layout `((z · 3 + c) · ny + y) · nx + x`.
     force: Vec<R>,
     /// Rows `(z · ny + y)` whose force field may be non-zero.
@@ -182,7 +196,10 @@ impl<R: Real> Fluid<R> {
             grid,
             pull: grid.pull_offsets(),
             sponge,
-            f: HugePageBuffer::zeroed(padded),
+            f: SlidingBuffer::zeroed(
+                padded,
+                shift_slack(&config.faces, padded, core::mem::size_of::<R>()),
+            ),
             force: vec![R::ZERO; cells * 3],
             force_rows: vec![false; ny * nz],
             solid: Vec::new(),

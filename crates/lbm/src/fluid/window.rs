@@ -16,7 +16,9 @@ impl<R: Real> Fluid<R> {
     /// field); what leaves is lost. Every population moves with its cell in either parity of
     /// the access pattern, so a shift by zero changes nothing and the next step continues the
     /// flow exactly as an unshifted one would in the overlap. Refused with solid cells (they
-    /// would have to move too) or a periodic x or y axis.
+    /// would have to move too) or a periodic x or y axis. The contents are not copied: the
+    /// array's start moves (a copy of the whole lattice once per megabyte of travel), and only
+    /// the entering cells are written.
     pub fn shift(&mut self, by: [i64; 2], fill: [f64; 3]) -> Result<(), LbmError> {
         if by == [0, 0] {
             return Ok(());
@@ -31,14 +33,16 @@ impl<R: Real> Fluid<R> {
         let u = fill.map(|c| self.config.units.velocity_to_lattice(c));
         let values: [R; Q] = core::array::from_fn(|q| R::of(equilibrium_deviation(q, u)));
         let odd_next = self.steps % 2 == 1;
-        // slot-plane by slot-plane on the thread pool: each is moved as one block and then
-        // takes the far field where it holds an entering cell's population, while in cache
+        // every population moves with its cell, so by one offset in the array: only the
+        // array's start moves. Each slot-plane's first or last `|offset|` values then come
+        // from beyond its ends: they are an entering cell's population (overwritten here with
+        // the far field, slot-plane by slot-plane on the thread pool) or hold none.
+        self.f.slide((by[1] * grid.px as i64 + by[0]) as isize);
         self.f
             .par_chunks_exact_mut(grid.slot_plane())
             .enumerate()
             .for_each(|(i, plane)| {
                 let (zp, slot) = (i / Q, i % Q);
-                move_plane(plane, grid, by);
                 // where this slot-plane holds population q of cell p: at p itself in slot q̄
                 // (odd step next), or at p + c_q in slot q (even step next)
                 let (q, offset) = if odd_next {
@@ -91,47 +95,6 @@ impl<R: Real> Fluid<R> {
     }
 }
 
-/// Moves one slot-plane's contents by `by` cells, `dst(x, y) = src(x + by_x, y + by_y)` for
-/// every padded row and column whose source lies in the plane; the others keep their values.
-/// One overlapping copy of the whole span (`copy_within`, i.e. `memmove`), with the few
-/// positions inside it that must not change (the `|by_x|` columns per row with no source)
-/// saved and put back: the same values as a copy row by row, without a call per row.
-fn move_plane<R: Real>(plane: &mut [R], grid: Grid, by: [i64; 2]) {
-    let (px, py) = (grid.px as i64, grid.py as i64);
-    let (x0, x1) = ((-by[0]).max(0), (px - by[0]).min(px));
-    let (y0, y1) = ((-by[1]).max(0), (py - by[1]).min(py));
-    if x0 >= x1 || y0 >= y1 {
-        return;
-    }
-    let (start, end) = (y0 * px + x0, (y1 - 1) * px + x1);
-    // the columns with no source inside the span: after the row's copied part (moving
-    // towards -x) up to the last row, or before it from the second row on
-    let (rows, columns) = if by[0] > 0 {
-        (y0..y1 - 1, x1 as usize..px as usize)
-    } else {
-        (y0 + 1..y1, 0..x0 as usize)
-    };
-    let row_at = |y: i64| (y * px) as usize;
-    // element by element: a slice copy per row would be a `memcpy` call for one or two values
-    let mut kept = Vec::with_capacity(rows.clone().count() * columns.len());
-    for y in rows.clone() {
-        for x in columns.clone() {
-            kept.push(plane[row_at(y) + x]);
-        }
-    }
-    let offset = by[1] * px + by[0];
-    plane.copy_within(
-        (start + offset) as usize..(end + offset) as usize,
-        start as usize,
-    );
-    let mut saved = kept.iter();
-    for y in rows {
-        for (x, &value) in columns.clone().zip(&mut saved) {
-            plane[row_at(y) + x] = value;
-        }
-    }
-}
-
 /// Writes `value` into one slot-plane at the entering cells of a move by `by` (the columns x
 /// with `x + by_x` outside the lattice and the rows y with `y + by_y` outside), each at padded
 /// position `(x + at_x, y + at_y)`.
@@ -170,7 +133,7 @@ mod tests {
     /// The former shift, row by row and cell by cell: the reference of [`Fluid::shift`].
     fn shift_row_by_row<R: Real>(fluid: &mut Fluid<R>, by: [i64; 2], fill: [f64; 3]) {
         let grid = fluid.grid;
-        let (px, py) = (grid.px as i64, grid.py as i64);
+        let (px, py) = (grid.px as i64, grid.size[1] as i64 + 2);
         let x0 = (-by[0]).max(0);
         let x1 = (px - by[0]).min(px);
         if x0 < x1 {
@@ -239,8 +202,18 @@ mod tests {
         fluid
     }
 
-    fn bits<R: Real>(fluid: &Fluid<R>) -> Vec<u8> {
-        bytemuck::cast_slice(fluid.populations()).to_vec()
+    /// Every cell's populations as the next step reads them (in either parity), as bits.
+    fn state<R: Real>(fluid: &Fluid<R>) -> Vec<u64> {
+        let [nx, ny, nz] = fluid.config.size;
+        let mut bits = Vec::with_capacity(nx * ny * nz * Q);
+        for z in 0..nz {
+            for y in 0..ny {
+                for x in 0..nx {
+                    bits.extend(fluid.pulled([x, y, z]).map(f64::to_bits));
+                }
+            }
+        }
+        bits
     }
 
     fn moves_like_the_row_by_row_copy<R: Real>() {
@@ -267,16 +240,33 @@ mod tests {
                 }
                 moved.shift(by, FAR).unwrap();
                 shift_row_by_row(&mut reference, by, FAR);
-                assert!(
-                    bits(&moved) == bits(&reference),
-                    "by {by:?} after {steps_before} steps"
-                );
+                // the same state after the move and on every step after it
+                for after in 0..4 {
+                    assert!(
+                        state(&moved) == state(&reference),
+                        "by {by:?} after {steps_before} steps, {after} steps on"
+                    );
+                    moved.step().unwrap();
+                    reference.step().unwrap();
+                }
             }
+        }
+        // a walk of moves between steps, as the plant's window makes
+        let (mut moved, mut reference) = (open_box::<R>(), open_box::<R>());
+        for (k, by) in moves.into_iter().cycle().take(40).enumerate() {
+            moved.shift(by, FAR).unwrap();
+            shift_row_by_row(&mut reference, by, FAR);
+            moved.step().unwrap();
+            reference.step().unwrap();
+            assert!(
+                state(&moved) == state(&reference),
+                "walk move {k} by {by:?}"
+            );
         }
     }
 
     #[test]
-    fn a_shift_moves_every_population_like_the_row_by_row_copy_bit_for_bit() {
+    fn a_shift_moves_every_cell_like_the_row_by_row_copy_bit_for_bit() {
         moves_like_the_row_by_row_copy::<f32>();
         moves_like_the_row_by_row_copy::<f64>();
     }
