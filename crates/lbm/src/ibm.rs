@@ -29,8 +29,9 @@
 //! the interpolation at the markers run on the thread pool in chunks of [`CHUNK`] nodes (the
 //! robot's box at Δx = 0.05 m is one or two chunks, so nearly serial; at 0.025 m it holds
 //! about eight times the nodes, with 522 markers), each node and each marker on its own; the
-//! spreading, a scatter, stays on the calling thread. Results are bit-identical to gathering per stencil
-//! entry: the same values are summed in the same order (zero weights and absent nodes add
+//! spreading, a scatter, runs by z layers of the box, each layer taking the markers in order.
+//! Results are bit-identical to gathering and spreading per stencil entry, whatever the
+//! threads: the same values are summed in the same order (zero weights and absent nodes add
 //! exact zeros). Measured with `aquafmu bench plant`: see `results/characterize/README.md`.
 
 use rayon::prelude::*;
@@ -177,11 +178,13 @@ pub struct Load {
 }
 
 /// Peskin kernel of one marker: the first node of its 4×4×4 support (raw lattice
-/// coordinates) and the 1-D weights along each axis (the 3-D weight is their product).
+/// coordinates), the 1-D weights along each axis (the 3-D weight is their product) and,
+/// once the step's [`Layout`] is known, its support nodes' coordinates in that box.
 #[derive(Debug, Clone, Copy)]
 struct Kernel {
     base: [i64; 3],
     weights: [[f64; 4]; 3],
+    offsets: [[usize; 4]; 3],
 }
 
 /// Density and unforced velocity `u*` interpolated at a marker, SI.
@@ -242,13 +245,61 @@ impl Layout {
         })
     }
 
-    /// `(node index, weight)` of the 64 nodes of a kernel's support, zero weights included,
-    /// in the order z, y, x (the summation order of the interpolation and the spreading).
-    fn support(&self, kernel: &Kernel) -> impl Iterator<Item = (usize, f64)> {
-        let [ex, ey, _] = self.extent;
-        let offsets: [[usize; 4]; 3] = core::array::from_fn(|a| {
+    /// Nodes per z layer of the box.
+    fn layer(&self) -> usize {
+        self.extent[0] * self.extent[1]
+    }
+
+    /// Calls `visit(node index, weight)` for the 64 nodes of a kernel's support, zero weights
+    /// included, in the order z, y, x (the summation order of the interpolation and the
+    /// spreading).
+    #[inline]
+    fn each_support(&self, kernel: &Kernel, mut visit: impl FnMut(usize, f64)) {
+        for z in 0..4 {
+            let start = kernel.offsets[2][z] * self.layer();
+            self.each_support_row(kernel, z, start, &mut visit);
+        }
+    }
+
+    /// [`Self::each_support`] restricted to the nodes in z layer `layer` of the box, with
+    /// node indices within that layer.
+    #[inline]
+    fn each_support_in_layer(
+        &self,
+        kernel: &Kernel,
+        layer: usize,
+        mut visit: impl FnMut(usize, f64),
+    ) {
+        for z in (0..4).filter(|&z| kernel.offsets[2][z] == layer) {
+            self.each_support_row(kernel, z, 0, &mut visit);
+        }
+    }
+
+    /// The 16 nodes of a kernel's support in its z plane `z` (index `start` + in-plane
+    /// index), order y, x.
+    #[inline(always)]
+    fn each_support_row(
+        &self,
+        kernel: &Kernel,
+        z: usize,
+        start: usize,
+        visit: &mut impl FnMut(usize, f64),
+    ) {
+        let (ex, o, w) = (self.extent[0], &kernel.offsets, &kernel.weights);
+        for y in 0..4 {
+            let row = start + o[1][y] * ex;
+            for x in 0..4 {
+                visit(row + o[0][x], w[0][x] * w[1][y] * w[2][z]);
+            }
+        }
+    }
+
+    /// The box coordinates of the four support nodes along each axis of a kernel whose
+    /// support starts at raw coordinates `base`.
+    fn offsets(&self, base: [i64; 3]) -> [[usize; 4]; 3] {
+        core::array::from_fn(|a| {
             core::array::from_fn(|j| {
-                let raw = kernel.base[a] + j as i64;
+                let raw = base[a] + j as i64;
                 let local = if self.wrapped[a] {
                     raw.rem_euclid(self.extent[a] as i64)
                 } else {
@@ -256,12 +307,6 @@ impl Layout {
                 };
                 local as usize
             })
-        });
-        let w = kernel.weights;
-        (0..64).map(move |i| {
-            let (z, y, x) = (i / 16, (i / 4) % 4, i % 4);
-            let id = (offsets[2][z] * ey + offsets[1][y]) * ex + offsets[0][x];
-            (id, w[0][x] * w[1][y] * w[2][z])
         })
     }
 }
@@ -282,12 +327,12 @@ impl Patch {
     /// The 8-lane interpolation ([`NodeState`]) at a kernel.
     fn interpolate(&self, kernel: &Kernel) -> NodeState {
         let mut sum = [0.0; 8];
-        for (id, w) in self.layout.support(kernel) {
+        self.layout.each_support(kernel, |id, w| {
             let state = &self.states[id];
             for (s, v) in sum.iter_mut().zip(state) {
                 *s += w * v;
             }
-        }
+        });
         sum
     }
 }
@@ -410,12 +455,19 @@ impl ImmersedBoundary {
                     (lo[a].min(base[a]), hi[a].max(base[a] + 3))
                 };
             }
-            self.kernels.push(Kernel { base, weights });
+            self.kernels.push(Kernel {
+                base,
+                weights,
+                offsets: [[0; 4]; 3],
+            });
         }
 
         // the box's nodes, and those the markers reach
         let patch = &mut self.patch;
         patch.layout = Layout::new(lo, hi, size, &faces);
+        for kernel in &mut self.kernels {
+            kernel.offsets = patch.layout.offsets(kernel.base);
+        }
         let nodes = patch.layout.nodes();
         patch.cells.clear();
         patch.cells.extend(
@@ -428,12 +480,12 @@ impl ImmersedBoundary {
         patch.reached.resize(nodes, false);
         for (k, kernel) in self.kernels.iter().enumerate() {
             let mut existing = false;
-            for (id, w) in patch.layout.support(kernel) {
+            patch.layout.each_support(kernel, |id, w| {
                 if w != 0.0 && patch.cells[id].is_some() {
                     patch.reached[id] = true;
                     existing = true;
                 }
-            }
+            });
             if !existing {
                 return Err(LbmError::InvalidParameter(format!(
                     "marker {k} at {:?} m has no fluid node in its kernel support",
@@ -629,31 +681,54 @@ impl ImmersedBoundary {
                 let target = markers.velocities[k].map(|c| units.velocity_to_lattice(c));
                 *delta = core::array::from_fn(|a| self.gain * rho * (target[a] - u[a]));
             }
-            // spread in marker order: a fixed summation order per node (zero weights and
-            // absent nodes add zeros or nothing that is used)
             let correct = pass + 1 < self.iterations;
-            for (k, kernel) in self.kernels.iter().enumerate() {
+            for (force, delta) in self.marker_force.iter_mut().zip(&self.delta) {
                 for a in 0..3 {
-                    self.marker_force[k][a] += self.delta[k][a];
+                    force[a] += delta[a];
                 }
-                if !(spread || correct) {
-                    continue;
-                }
-                let (delta, dv) = (self.delta[k], markers.areas[k] / dx2);
-                for (id, w) in patch.layout.support(kernel) {
-                    let f: [f64; 3] = core::array::from_fn(|a| w * delta[a] * dv);
-                    if spread {
-                        for a in 0..3 {
-                            patch.force[id][a] += f[a];
-                        }
+            }
+            if !(spread || correct) {
+                continue;
+            }
+            // spread in marker order, each z layer of the box on its own: a fixed summation
+            // order per node whatever the threads (zero weights and absent nodes add zeros or
+            // nothing that is used)
+            let (kernels, delta, layout) = (&self.kernels, &self.delta, &patch.layout);
+            let spread_layer =
+                |layer: usize, mut force: Option<&mut [[f64; 3]]>, states: &mut [NodeState]| {
+                    let reached = &patch.reached[layer * layout.layer()..];
+                    for (k, kernel) in kernels.iter().enumerate() {
+                        let (delta, dv) = (delta[k], markers.areas[k] / dx2);
+                        layout.each_support_in_layer(kernel, layer, |id, w| {
+                            let f: [f64; 3] = core::array::from_fn(|a| w * delta[a] * dv);
+                            if let Some(force) = force.as_deref_mut() {
+                                for a in 0..3 {
+                                    force[id][a] += f[a];
+                                }
+                            }
+                            if correct && reached[id] {
+                                let state = &mut states[id];
+                                for a in 0..3 {
+                                    state[1 + a] += 0.5 * f[a] / state[0];
+                                }
+                            }
+                        });
                     }
-                    if correct && patch.reached[id] {
-                        let state = &mut patch.states[id];
-                        for a in 0..3 {
-                            state[1 + a] += 0.5 * f[a] / state[0];
-                        }
-                    }
-                }
+                };
+            // (`max`: an empty box has no layers, and no chunks of any length)
+            let chunk = layout.layer().max(1);
+            let states = patch.states.par_chunks_mut(chunk);
+            if spread {
+                patch
+                    .force
+                    .par_chunks_mut(chunk)
+                    .zip(states)
+                    .enumerate()
+                    .for_each(|(layer, (force, states))| spread_layer(layer, Some(force), states));
+            } else {
+                states
+                    .enumerate()
+                    .for_each(|(layer, states)| spread_layer(layer, None, states));
             }
         }
     }

@@ -85,13 +85,29 @@ impl NodeBox {
     }
 }
 
+/// One existing fluid node of a point's support with a non-zero weight: its place in
+/// [`PointForces`]'s list of the nodes the supports use, its cell and its weight.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    node: usize,
+    cell: [usize; 3],
+    weight: f64,
+}
+
 /// Samples the fluid at points and spreads point forces there; scratch reused between steps.
 #[derive(Debug, Clone, Default)]
 pub struct PointForces {
     supports: Vec<Support>,
-    /// Per node of the supports' box ([`NodeBox`]) its fluid cell, if a support uses it, and
-    /// its momentum with the half force and its density (lattice units).
-    cells: Vec<Option<[usize; 3]>>,
+    /// The supports' existing nodes with a non-zero weight, point after point in support
+    /// order ([`Support::nodes`]), and where each point's run ends: found once per sample and
+    /// used by the spreading too.
+    entries: Vec<Entry>,
+    ends: Vec<usize>,
+    /// Per node of the supports' box ([`NodeBox`]) its place in `cells`, if a support uses
+    /// it; the cells the supports use, each once, and their momentum with the half force and
+    /// their density (lattice units).
+    slots: Vec<Option<usize>>,
+    cells: Vec<[usize; 3]>,
     terms: Vec<[f64; 4]>,
     velocities: Vec<[f64; 3]>,
     sampled_step: Option<u64>,
@@ -121,43 +137,48 @@ impl PointForces {
         }
         self.supports
             .extend(points.iter().map(|x| Support::new(*x, units.dx)));
-        // per node of the supports' box `Σ c f + (F_body + F)/2` and `ρ` once (in parallel,
-        // each node on its own), then each point's sum of `w (Σ c f + …) / ρ` over its
-        // support in its own order: bit for bit the sums of reading every support node
+        // per node the supports use `Σ c f + (F_body + F)/2` and `ρ` once (in parallel, each
+        // node on its own), then each point's sum of `w (Σ c f + …) / ρ` over its support in
+        // its own order: bit for bit the sums of reading every support node
         let nodes = NodeBox::new(&self.supports);
+        self.slots.clear();
+        self.slots.resize(nodes.len(), None);
         self.cells.clear();
-        self.cells.resize(nodes.len(), None);
+        self.entries.clear();
+        self.ends.clear();
         for support in &self.supports {
-            for (raw, cell, _) in support.nodes(fluid) {
-                self.cells[nodes.index(raw)] = Some(cell);
+            for (raw, cell, weight) in support.nodes(fluid) {
+                let slot = &mut self.slots[nodes.index(raw)];
+                let node = *slot.get_or_insert_with(|| {
+                    self.cells.push(cell);
+                    self.cells.len() - 1
+                });
+                self.entries.push(Entry { node, cell, weight });
             }
+            self.ends.push(self.entries.len());
         }
         self.cells
             .par_iter()
-            .with_min_len(256)
-            .map(|cell| {
-                cell.map_or([0.0; 4], |cell| {
-                    let (rho, j) = fluid.lattice_moments(cell);
-                    let f = fluid.force_lattice(cell);
-                    let m: [f64; 3] = core::array::from_fn(|a| j[a] + 0.5 * (body[a] + f[a]));
-                    [m[0], m[1], m[2], rho]
-                })
+            .with_min_len(64)
+            .map(|&cell| {
+                let (rho, j) = fluid.lattice_moments(cell);
+                let f = fluid.force_lattice(cell);
+                let m: [f64; 3] = core::array::from_fn(|a| j[a] + 0.5 * (body[a] + f[a]));
+                [m[0], m[1], m[2], rho]
             })
             .collect_into_vec(&mut self.terms);
         let terms = &self.terms;
-        self.supports
-            .par_iter()
-            .map(|support| {
-                let mut u = [0.0; 3];
-                for (raw, _, w) in support.nodes(fluid) {
-                    let [m0, m1, m2, rho] = terms[nodes.index(raw)];
-                    for (a, m) in [m0, m1, m2].into_iter().enumerate() {
-                        u[a] += w * m / rho;
-                    }
+        let velocities = runs(&self.entries, &self.ends).map(|run| {
+            let mut u = [0.0; 3];
+            for entry in run {
+                let [m0, m1, m2, rho] = terms[entry.node];
+                for (a, m) in [m0, m1, m2].into_iter().enumerate() {
+                    u[a] += entry.weight * m / rho;
                 }
-                u.map(|v| units.velocity_to_si(v))
-            })
-            .collect_into_vec(&mut self.velocities);
+            }
+            u.map(|v| units.velocity_to_si(v))
+        });
+        self.velocities.extend(velocities);
         self.sampled_step = Some(fluid.steps());
         Ok(&self.velocities)
     }
@@ -178,15 +199,19 @@ impl PointForces {
         }
         self.sampled_step = None;
         let to_lattice = 1.0 / fluid.units().force_to_si(1.0);
-        for (support, force) in self.supports.iter().zip(forces) {
-            let nodes: Vec<([usize; 3], f64)> =
-                support.nodes(fluid).map(|(_, cell, w)| (cell, w)).collect();
-            for (cell, w) in nodes {
-                fluid.add_force_lattice(cell, force.map(|c| c * w * to_lattice));
+        for (run, force) in runs(&self.entries, &self.ends).zip(forces) {
+            for entry in run {
+                fluid.add_force_lattice(entry.cell, force.map(|c| c * entry.weight * to_lattice));
             }
         }
         Ok(())
     }
+}
+
+/// Each point's run of `entries`, point after point (`ends`: where each run ends).
+fn runs<'a>(entries: &'a [Entry], ends: &'a [usize]) -> impl Iterator<Item = &'a [Entry]> {
+    let starts = core::iter::once(0).chain(ends.iter().copied());
+    starts.zip(ends).map(|(start, &end)| &entries[start..end])
 }
 
 #[cfg(test)]

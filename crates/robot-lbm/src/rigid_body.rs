@@ -147,14 +147,15 @@
 
 use lbm::{Fluid, ImmersedBoundary, Markers, Real};
 use nalgebra::{Matrix3, Vector3};
-use rayon::prelude::*;
-
 use robot::RobotError;
 
 use crate::geometry::Surface;
 use crate::line_drag::LineDrag;
 use crate::numerical_body::FORCING;
 use crate::Error;
+use sums::Candidates;
+
+mod sums;
 
 /// Gain α of the direct forcing (Eq. 18; 2 with Guo's half-force velocity).
 pub const FORCING_GAIN: f64 = 2.0;
@@ -235,10 +236,13 @@ pub struct StepLoads {
 /// crate keeps no clock): see [`RigidBody::step_observed`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
-    /// Marker placement and the immersed boundary's gather: the fluid at the markers' kernel
-    /// supports and its interpolation at the markers (`lbm::ImmersedBoundary::gather`).
+    /// Marker placement and what the step reads from the lattice, in two concurrent halves
+    /// (`RigidBody::read_fluid`): the immersed boundary's gather (the fluid at the markers'
+    /// kernel supports and its interpolation at the markers, `lbm::ImmersedBoundary::gather`),
+    /// the body's linear response and the enclosed-fluid sum, beside the line elements'
+    /// sample and the ambient shell's velocity.
     Gather,
-    /// The body's linear response, the enclosed-fluid sum and the implicit body solve.
+    /// The implicit body solve.
     Coupling,
     /// The direct forcing and spreading (`lbm::ImmersedBoundary::force`).
     Forcing,
@@ -246,6 +250,16 @@ pub enum Phase {
     Fluid,
     /// The body update and the caller's bookkeeping until the next step.
     Body,
+}
+
+/// What [`RigidBody::read_fluid`] reads for a coupled step.
+struct FluidReading {
+    /// `(K, A)` of the immersed boundary's reaction `A - K q`.
+    response: (Matrix3<f64>, Vector3<f64>),
+    /// The enclosed fluid's momentum ([`RigidBody::enclosed_momentum`]).
+    enclosed: Vector3<f64>,
+    /// [`RigidBody::ambient_velocity`].
+    ambient: [f64; 2],
 }
 
 /// A rigid body coupled to a fluid through its marker surface.
@@ -261,23 +275,6 @@ pub struct RigidBody {
     /// The lattice's excess inertia `[M_x, M_y, I_x]` given back ([`Self::set_carried_excess`]).
     excess: Vector3<f64>,
 }
-
-/// Lattice nodes whose volume fraction may be non-zero: those within
-/// `(1/2 + CANDIDATE_MARGIN) Δx` of the surface (or inside) at `pose`. The signed distance is
-/// 1-Lipschitz, so the list stays complete while no node's body-frame position has moved by
-/// more than `CANDIDATE_MARGIN Δx` since; it is rebuilt from the bounding box after that.
-#[derive(Clone, Debug, Default)]
-struct Candidates {
-    pose: Option<([f64; 3], f64)>,
-    nodes: Vec<[usize; 3]>,
-}
-
-/// Nodes per task where the coupling's per-node sums run in parallel: tens of microseconds
-/// of work, so that the thread pool's hand-off stays a small part of it.
-const PARALLEL_NODES: usize = 256;
-
-/// Motion (in Δx) after which the enclosed-node candidates are rebuilt.
-const CANDIDATE_MARGIN: f64 = 0.5;
 
 impl RigidBody {
     /// A body of the given surface and inertia (mass and yaw inertia finite and > 0).
@@ -327,22 +324,6 @@ impl RigidBody {
             .place_into(state.position, state.heading, &mut self.markers.positions);
     }
 
-    fn set_marker_velocities(&mut self, state: &BodyState, q: [f64; 3]) {
-        let c = state.position;
-        for (x, u) in self
-            .markers
-            .positions
-            .iter()
-            .zip(self.markers.velocities.iter_mut())
-        {
-            *u = [
-                q[0] - q[2] * (x[1] - c[1]),
-                q[1] + q[2] * (x[0] - c[0]),
-                0.0,
-            ];
-        }
-    }
-
     /// Holds the body at its pose, moving with its present velocity (a towed or fixed body),
     /// forces the fluid for its next step and returns the IB reaction plus the line elements'
     /// drag, `[F_x, F_y, N]`.
@@ -352,7 +333,7 @@ impl RigidBody {
         state: &BodyState,
     ) -> Result<[f64; 3], Error> {
         self.place(state);
-        self.set_marker_velocities(state, state.velocity);
+        set_marker_velocities(&mut self.markers, state, state.velocity);
         self.lines.gather(fluid, &self.surface.lines, state)?;
         let load = self.ib.apply(fluid, &self.markers, state.position)?;
         let drag = self.lines.spread(fluid, state.velocity)?;
@@ -405,14 +386,14 @@ impl RigidBody {
         let units = *fluid.units();
         let dt = units.dt;
         self.place(state);
-        self.ib.gather(fluid, &self.markers)?;
-        self.lines.gather(fluid, &self.surface.lines, state)?;
+        let FluidReading {
+            response: (k, a),
+            enclosed,
+            ambient: [ambient_x, ambient_y],
+        } = self.read_fluid(fluid, state)?;
         enter(Phase::Coupling);
-        let (k, a) = self.linear_response(fluid, state)?;
         let (k_lines, a_lines) = self.lines.linear_response();
         let (k, a) = (k + k_lines, a + a_lines);
-        self.refresh_candidates(units.dx, fluid.size(), state);
-        let enclosed = Vector3::from(self.enclosed_sum(fluid, state, &self.candidates.nodes));
         let [last, before_last] = state
             .enclosed_momentum
             .map_or([enclosed; 2], |p| p.map(Vector3::from));
@@ -426,10 +407,7 @@ impl RigidBody {
         // the excess is given back on the acceleration relative to the water round the body
         // (a body carried by a changing current is not pushed by it); `w` starts at the
         // enclosed fluid's velocity relative to it (0 in water started as the current)
-        let ambient = {
-            let [x, y] = self.ambient_velocity(fluid, state);
-            Vector3::new(x, y, 0.0)
-        };
+        let ambient = Vector3::new(ambient_x, ambient_y, 0.0);
         let w = state.carried_velocity.map_or_else(
             || {
                 let rho = units.density;
@@ -460,7 +438,7 @@ impl RigidBody {
             .filter(|q| q.iter().all(|v| v.is_finite()))
             .ok_or(RobotError::NonFiniteState { after: 0.0 })?;
         let q: [f64; 3] = q_new.into();
-        self.set_marker_velocities(state, q);
+        set_marker_velocities(&mut self.markers, state, q);
         enter(Phase::Forcing);
         let load = self.ib.force(fluid, &self.markers, state.position)?;
         let line_drag = self.lines.spread(fluid, q)?;
@@ -485,6 +463,45 @@ impl RigidBody {
         })
     }
 
+    /// What a coupled step reads from the lattice before the body solve ([`FluidReading`]),
+    /// in two concurrent halves of similar cost: the immersed boundary's gather, its linear
+    /// response and the enclosed fluid's momentum (whose sum reads the gathered nodes), beside
+    /// the line elements' sample and the ambient shell. Each result is computed as on its own,
+    /// so bit for bit as in the serial order.
+    fn read_fluid<R: Real>(
+        &mut self,
+        fluid: &Fluid<R>,
+        state: &BodyState,
+    ) -> Result<FluidReading, Error> {
+        let Self {
+            surface,
+            ib,
+            markers,
+            lines,
+            candidates,
+            ..
+        } = self;
+        let (body, ambient) = rayon::join(
+            || -> Result<_, Error> {
+                candidates.refresh(surface, fluid.units().dx, fluid.size(), state);
+                ib.gather(fluid, markers)?;
+                let response = linear_response(ib, markers, fluid, state)?;
+                let enclosed = sums::enclosed_sum(surface, ib, fluid, state, &candidates.nodes);
+                Ok((response, enclosed))
+            },
+            || -> Result<_, Error> {
+                lines.gather(fluid, &surface.lines, state)?;
+                Ok(sums::ambient_velocity(surface, fluid, state))
+            },
+        );
+        let (response, enclosed) = body?;
+        Ok(FluidReading {
+            response,
+            enclosed: Vector3::from(enclosed),
+            ambient: ambient?,
+        })
+    }
+
     /// The excess inertia `[M_x, M_y, I_x]` (kg, kg, kg·m²) the coupling gives back (module
     /// docs), zero until set.
     pub fn carried_excess(&self) -> [f64; 3] {
@@ -497,55 +514,6 @@ impl RigidBody {
         self.excess = Vector3::from(excess);
     }
 
-    /// The mean horizontal fluid velocity on a vertical cylindrical shell round the body,
-    /// `[u_x, u_y]` (m/s): radii [`AMBIENT_GAP`] to `AMBIENT_GAP + AMBIENT_WIDTH` cells beyond
-    /// its markers' horizontal reach, over their height, weighted by a `sin²` bump across the
-    /// shell so that the mean moves smoothly with the body. It changes with the water round the
-    /// body (a current arriving), and only by a small share of the body's own velocity (its
-    /// induced flow, which a sphere's dipole averages out of a concentric shell; measured by
-    /// the plant's trial).
-    pub fn ambient_velocity<R: Real>(&self, fluid: &Fluid<R>, state: &BodyState) -> [f64; 2] {
-        let dx = fluid.units().dx;
-        let inner = self.surface.horizontal_extent + AMBIENT_GAP * dx;
-        let width = AMBIENT_WIDTH * dx;
-        let reach = inner + width + dx - self.surface.horizontal_extent;
-        let c = state.position;
-        let outer = inner + width;
-        let [xs, ys, zs] = self.box_ranges(dx, fluid.size(), state, reach);
-        let rows: Vec<[usize; 2]> = zs.flat_map(|z| ys.clone().map(move |y| [y, z])).collect();
-        // each shell node's bump and velocity on its own, in parallel by box rows, summed in
-        // box order below (bit for bit the serial result)
-        let terms: Vec<(f64, [f64; 3])> = rows
-            .par_iter()
-            .with_min_len(PARALLEL_NODES / 16)
-            .flat_map_iter(|&[y, z]| {
-                let ry = y as f64 * dx - c[1];
-                let mut row = Vec::new();
-                for run in shell_runs(xs.clone(), c[0], ry, inner, outer, dx) {
-                    for x in run {
-                        let r = (x as f64 * dx - c[0]).hypot(ry);
-                        if r <= inner || r >= outer {
-                            continue;
-                        }
-                        let bump = (core::f64::consts::PI * (r - inner) / width).sin().powi(2);
-                        row.push((bump, fluid.moments([x, y, z]).velocity));
-                    }
-                }
-                row
-            })
-            .collect();
-        let (mut weight, mut sum) = (0.0, [0.0; 2]);
-        for (bump, u) in &terms {
-            weight += bump;
-            sum[0] += bump * u[0];
-            sum[1] += bump * u[1];
-        }
-        if weight == 0.0 {
-            return [0.0; 2];
-        }
-        sum.map(|v| v / weight)
-    }
-
     /// The enclosed fluid's momentum `[P_x, P_y, L_z]` from the lattice: `ρV` times the mean
     /// velocity of the nodes inside and `ρJ` times their mean angular velocity, the means
     /// weighted by the smoothed volume fraction `φ = clamp(1/2 - d/Δx, 0, 1)` (`d` the signed
@@ -554,165 +522,20 @@ impl RigidBody {
     /// count that exchange as a spurious drag `≈ ρ A U ΔU`; the mean is steady in steady
     /// motion, and it follows the lattice (not the body), which keeps the coupling stable.
     pub fn enclosed_momentum<R: Real>(&self, fluid: &Fluid<R>, state: &BodyState) -> [f64; 3] {
-        let nodes: Vec<_> = self
-            .node_box(fluid.units().dx, fluid.size(), state)
-            .collect();
-        self.enclosed_sum(fluid, state, &nodes)
+        let nodes: Vec<_> =
+            sums::node_box(&self.surface, fluid.units().dx, fluid.size(), state).collect();
+        sums::enclosed_sum(&self.surface, &self.ib, fluid, state, &nodes)
     }
 
-    /// The lattice nodes of the body's bounding box, one Δx to spare.
-    fn node_box(
-        &self,
-        dx: f64,
-        size: [usize; 3],
-        state: &BodyState,
-    ) -> impl Iterator<Item = [usize; 3]> {
-        self.node_box_with(dx, size, state, dx)
-    }
-
-    /// The lattice nodes of the body's bounding box grown by `spare` m horizontally (one Δx
-    /// vertically).
-    fn node_box_with(
-        &self,
-        dx: f64,
-        size: [usize; 3],
-        state: &BodyState,
-        spare: f64,
-    ) -> impl Iterator<Item = [usize; 3]> {
-        let [xs, ys, zs] = self.box_ranges(dx, size, state, spare);
-        zs.flat_map(move |z| {
-            let xs = xs.clone();
-            ys.clone()
-                .flat_map(move |y| xs.clone().map(move |x| [x, y, z]))
-        })
-    }
-
-    /// [`Self::node_box_with`]'s box as its node ranges along x, y and z.
-    fn box_ranges(
-        &self,
-        dx: f64,
-        size: [usize; 3],
-        state: &BodyState,
-        spare: f64,
-    ) -> [core::ops::Range<usize>; 3] {
-        let c = state.position;
-        let reach = self.surface.horizontal_extent + spare;
-        let [z_lo, z_hi] = self.surface.vertical_extent;
-        let range = |lo: f64, hi: f64, n: usize| -> core::ops::Range<usize> {
-            let a = (lo / dx).floor().max(0.0) as usize;
-            let b = ((hi / dx).ceil() as usize + 1).min(n);
-            a..b.max(a)
-        };
-        let (xs, ys) = (
-            range(c[0] - reach, c[0] + reach, size[0]),
-            range(c[1] - reach, c[1] + reach, size[1]),
-        );
-        [xs, ys, range(c[2] + z_lo - dx, c[2] + z_hi + dx, size[2])]
-    }
-
-    /// Rebuilds the enclosed-node candidates once the body has moved too far (see
-    /// [`Candidates`]).
-    fn refresh_candidates(&mut self, dx: f64, size: [usize; 3], state: &BodyState) {
-        let reach = self.surface.horizontal_extent + 2.0 * dx;
-        if let Some((position, heading)) = self.candidates.pose {
-            let moved = (state.position[0] - position[0]).hypot(state.position[1] - position[1])
-                + (state.heading - heading).abs() * reach;
-            if moved < CANDIDATE_MARGIN * dx {
-                return;
-            }
-        }
-        let limit = (0.5 + CANDIDATE_MARGIN) * dx;
-        let turn = (-state.heading).sin_cos();
-        let nodes: Vec<_> = self.node_box(dx, size, state).collect();
-        // the distances in parallel, the kept nodes in box order
-        let nodes = nodes
-            .into_par_iter()
-            .with_min_len(PARALLEL_NODES)
-            .filter(|&node| self.body_distance(node, dx, state, turn, limit) < limit)
-            .collect();
-        self.candidates = Candidates {
-            pose: Some((state.position, state.heading)),
-            nodes,
-        };
-    }
-
-    /// Signed distance from node `(x, y, z)` to the body at `state`, m, where it is below
-    /// `limit` (elsewhere a value ≥ `limit`, see [`Surface::signed_distance_below`]); `turn`
-    /// is `(sin, cos)` of `-ψ`.
-    fn body_distance(
-        &self,
-        [x, y, z]: [usize; 3],
-        dx: f64,
-        state: &BodyState,
-        turn: (f64, f64),
-        limit: f64,
-    ) -> f64 {
-        let c = state.position;
-        let r = [
-            x as f64 * dx - c[0],
-            y as f64 * dx - c[1],
-            z as f64 * dx - c[2],
-        ];
-        self.surface
-            .signed_distance_below(crate::geometry::rotate_z_by(r, turn), limit)
-    }
-
-    /// [`Self::enclosed_momentum`] over the given nodes (all those with `φ > 0` among them):
-    /// each node's terms in parallel (on its own, so bit for bit whatever the threads), summed
-    /// in node order.
-    fn enclosed_sum<R: Real>(
-        &self,
-        fluid: &Fluid<R>,
-        state: &BodyState,
-        nodes: &[[usize; 3]],
-    ) -> [f64; 3] {
-        let dx = fluid.units().dx;
-        let rho = fluid.units().density;
-        let c = state.position;
-        let turn = (-state.heading).sin_cos();
-        // φ = 0 from d = Δx/2 on: the distance is needed only below that
-        let terms: Vec<_> = nodes
-            .par_iter()
-            .with_min_len(PARALLEL_NODES)
-            .map(|&node| {
-                let d = self.body_distance(node, dx, state, turn, 0.5 * dx);
-                let phi = (0.5 - d / dx).clamp(0.0, 1.0);
-                (phi > 0.0).then(|| {
-                    let u = self
-                        .ib
-                        .gathered_velocity(fluid, node)
-                        .unwrap_or_else(|| fluid.moments(node).velocity);
-                    (
-                        phi,
-                        node[0] as f64 * dx - c[0],
-                        node[1] as f64 * dx - c[1],
-                        u,
-                    )
-                })
-            })
-            .collect();
-        let (mut weight, mut spin_weight) = (0.0, 0.0);
-        let mut total = [0.0; 3];
-        for (phi, rx, ry, u) in terms.into_iter().flatten() {
-            weight += phi;
-            spin_weight += phi * (rx * rx + ry * ry);
-            total[0] += phi * u[0];
-            total[1] += phi * u[1];
-            total[2] += phi * (rx * u[1] - ry * u[0]);
-        }
-        if weight == 0.0 {
-            return [0.0; 3];
-        }
-        let mass = rho * self.surface.volume;
-        [
-            mass * total[0] / weight,
-            mass * total[1] / weight,
-            if spin_weight > 0.0 {
-                rho * self.surface.yaw_moment * total[2] / spin_weight
-            } else {
-                0.0
-            },
-        ]
+    /// The mean horizontal fluid velocity on a vertical cylindrical shell round the body,
+    /// `[u_x, u_y]` (m/s): radii [`AMBIENT_GAP`] to `AMBIENT_GAP + AMBIENT_WIDTH` cells beyond
+    /// its markers' horizontal reach, over their height, weighted by a `sin²` bump across the
+    /// shell so that the mean moves smoothly with the body. It changes with the water round the
+    /// body (a current arriving), and only by a small share of the body's own velocity (its
+    /// induced flow, which a sphere's dipole averages out of a concentric shell; measured by
+    /// the plant's trial).
+    pub fn ambient_velocity<R: Real>(&self, fluid: &Fluid<R>, state: &BodyState) -> [f64; 2] {
+        sums::ambient_velocity(&self.surface, fluid, state)
     }
 
     /// The IB reaction `A - K q` the solver would return for the markers at `state` moving
@@ -725,64 +548,45 @@ impl RigidBody {
     ) -> Result<[f64; 3], Error> {
         self.place(state);
         self.ib.gather(fluid, &self.markers)?;
-        let (k, a) = self.linear_response(fluid, state)?;
+        let (k, a) = linear_response(&mut self.ib, &mut self.markers, fluid, state)?;
         Ok((a - k * Vector3::from(q)).into())
-    }
-
-    /// `(K, A)` of `F_IB(q) = A - K q` for the gathered markers: the forcing passes are
-    /// linear in the marker velocities and the fluid's together (module docs), so `A` is the
-    /// reaction of markers at rest and the columns of `K` those of unit body velocities in
-    /// fluid at rest ([`lbm::ImmersedBoundary::trial`]).
-    fn linear_response<R: Real>(
-        &mut self,
-        fluid: &Fluid<R>,
-        state: &BodyState,
-    ) -> Result<(Matrix3<f64>, Vector3<f64>), Error> {
-        let reaction = |load: lbm::Load| Vector3::new(load.force[0], load.force[1], load.torque[2]);
-        self.set_marker_velocities(state, [0.0; 3]);
-        let a = reaction(self.ib.trial(fluid, &self.markers, state.position, true)?);
-        let mut k = Matrix3::zeros();
-        for axis in 0..3 {
-            let mut unit = [0.0; 3];
-            unit[axis] = 1.0;
-            self.set_marker_velocities(state, unit);
-            let column = reaction(self.ib.trial(fluid, &self.markers, state.position, false)?);
-            k.set_column(axis, &-column);
-        }
-        Ok((k, a))
     }
 }
 
-/// The runs of a box row's x range `xs` (nodes `x Δx`) that hold every node whose horizontal
-/// distance from the centre `(c_x, ·)`, with `r_y` the row's offset, lies between `inner` and
-/// `outer`: the one or two chords of the annulus, each widened by a cell so that the exact
-/// distance test on their nodes selects the same nodes, in the same order, as on the whole row
-/// (the runs do not overlap).
-fn shell_runs(
-    xs: core::ops::Range<usize>,
-    c_x: f64,
-    r_y: f64,
-    inner: f64,
-    outer: f64,
-    dx: f64,
-) -> [core::ops::Range<usize>; 2] {
-    let half_chord = |r: f64| (r * r - r_y * r_y).max(0.0).sqrt();
-    let (far, near) = (half_chord(outer) + dx, half_chord(inner) - dx);
-    let clip = |lo: f64, hi: f64| {
-        let a = ((lo / dx).floor().max(0.0) as usize).clamp(xs.start, xs.end);
-        let b = ((hi / dx).ceil().max(0.0) as usize + 1).clamp(a, xs.end);
-        a..b
-    };
-    if r_y.abs() >= outer + dx {
-        return [xs.start..xs.start, xs.start..xs.start];
+/// Sets the markers' velocities to those of the body at `state` moving with `q`.
+fn set_marker_velocities(markers: &mut Markers, state: &BodyState, q: [f64; 3]) {
+    let c = state.position;
+    for (x, u) in markers.positions.iter().zip(markers.velocities.iter_mut()) {
+        *u = [
+            q[0] - q[2] * (x[1] - c[1]),
+            q[1] + q[2] * (x[0] - c[0]),
+            0.0,
+        ];
     }
-    if near <= 0.0 {
-        return [clip(c_x - far, c_x + far), xs.end..xs.end];
+}
+
+/// `(K, A)` of `F_IB(q) = A - K q` for the markers `ib` gathered: the forcing passes are
+/// linear in the marker velocities and the fluid's together (module docs), so `A` is the
+/// reaction of markers at rest and the columns of `K` those of unit body velocities in fluid
+/// at rest ([`lbm::ImmersedBoundary::trial`]).
+fn linear_response<R: Real>(
+    ib: &mut ImmersedBoundary,
+    markers: &mut Markers,
+    fluid: &Fluid<R>,
+    state: &BodyState,
+) -> Result<(Matrix3<f64>, Vector3<f64>), Error> {
+    let reaction = |load: lbm::Load| Vector3::new(load.force[0], load.force[1], load.torque[2]);
+    set_marker_velocities(markers, state, [0.0; 3]);
+    let a = reaction(ib.trial(fluid, markers, state.position, true)?);
+    let mut k = Matrix3::zeros();
+    for axis in 0..3 {
+        let mut unit = [0.0; 3];
+        unit[axis] = 1.0;
+        set_marker_velocities(markers, state, unit);
+        let column = reaction(ib.trial(fluid, markers, state.position, false)?);
+        k.set_column(axis, &-column);
     }
-    let left = clip(c_x - far, c_x - near);
-    let right = clip(c_x + near, c_x + far);
-    let start = right.start.max(left.end);
-    [left, start..right.end.max(start)]
+    Ok((k, a))
 }
 
 #[cfg(test)]

@@ -9,10 +9,12 @@
 //! the fastest step, which approaches the idle machine's figure when they leave a core free
 //! now and then). The phases are timed inside the real
 //! plant step ([`LbmPlant::advance_observed`] announces them, this clock times them): the
-//! immersed boundary — the gather (the fluid at the markers' kernel supports, gathered once
-//! and interpolated at the markers, `lbm::ImmersedBoundary::gather`), the coupling (the
-//! body's linear response, enclosed-fluid sum, implicit body solve) and the direct forcing
-//! (`lbm::ImmersedBoundary::force`) — the lattice step, and the rest (body update,
+//! immersed boundary — the gather (what the step reads from the lattice, in two concurrent
+//! halves: the fluid at the markers' kernel supports, gathered once and interpolated at the
+//! markers, `lbm::ImmersedBoundary::gather`, the body's linear response and enclosed-fluid
+//! sum, beside the line elements' sample and the ambient shell), the coupling (the implicit
+//! body solve) and the direct forcing (`lbm::ImmersedBoundary::force`, the line elements'
+//! spreading) — the lattice step, and the rest (body update,
 //! bookkeeping, measurement), each also in µs per lattice step.
 //! Targets on 2 idle cores: RTF ≥ 5 at Δx = 0.05 m; RTF ≥ 1 with an IB share ≤ 15 % at
 //! Δx = 0.025 m (the grid a converged characterisation needs); the machine may be shared,
@@ -49,9 +51,10 @@ struct Report {
     realtime_factor_per_cpu: Option<f64>,
     /// Share of the wall time in the immersed boundary (gather, coupling and forcing).
     ib_share: f64,
-    /// Its gather part (`lbm::ImmersedBoundary::gather`).
+    /// Its gather part (`lbm::ImmersedBoundary::gather`, the linear response, the enclosed and
+    /// ambient sums, the line elements' sample).
     gather_share: f64,
-    /// Its coupling part (linear response, enclosed-fluid sum, body solve).
+    /// Its coupling part (the body solve).
     coupling_share: f64,
     /// Its forcing part (`lbm::ImmersedBoundary::force`).
     forcing_share: f64,

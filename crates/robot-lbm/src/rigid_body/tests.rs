@@ -92,10 +92,16 @@ fn cached_enclosed_nodes_give_the_full_sum() {
         let before = body.candidates.pose;
         body.step(&mut fluid, &mut state, [1.5, 0.5, 0.05]).unwrap();
         rebuilds += usize::from(body.candidates.pose != before);
-        let cached = body.enclosed_sum(&fluid, &state, &body.candidates.nodes);
+        let cached = sums::enclosed_sum(
+            &body.surface,
+            &body.ib,
+            &fluid,
+            &state,
+            &body.candidates.nodes,
+        );
         assert_eq!(cached, body.enclosed_momentum(&fluid, &state));
     }
-    let box_nodes = body.node_box(0.05, fluid.size(), &state).count();
+    let box_nodes = sums::node_box(&body.surface, 0.05, fluid.size(), &state).count();
     assert!(rebuilds > 2 && rebuilds < 50, "{rebuilds} rebuilds");
     assert!(
         body.candidates.nodes.len() < box_nodes / 2,
