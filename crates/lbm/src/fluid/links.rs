@@ -43,6 +43,12 @@ pub(super) struct LinkPass {
     /// No destination is also a source: the runs can then be copied straight within the
     /// lattice, in any order, with no gather buffer.
     disjoint: bool,
+    /// The middle plane's first index: the runs before `lower_runs` write below it, and those
+    /// of them and of the rest that read on the same side, all but `straddling`, can be copied
+    /// on two threads, one half of the lattice each.
+    split: usize,
+    lower_runs: usize,
+    straddling: Vec<usize>,
 }
 
 /// `len` links `f[dst + k] = f[src + k] (+ wall term)`; their values are `value_at ..` in
@@ -97,11 +103,48 @@ impl LinkPass {
             }
             plane_start.push(k);
         }
+        let split = planes / 2 * plane;
+        let lower_runs = plane_start[planes / 2];
+        let below = |i: usize| i < split;
+        let straddling = (0..runs.len())
+            .filter(|&k| {
+                let r = &runs[k];
+                let (first, last) = (below(r.dst), below(r.dst + r.len - 1));
+                first != last || first != below(r.src) || first != below(r.src + r.len - 1)
+            })
+            .collect();
         Self {
             runs,
             plane_start,
             len,
             disjoint,
+            split,
+            lower_runs,
+            straddling,
+        }
+    }
+
+    /// Copies a disjoint pass's runs in place: those writing below [`Self::split`] and those
+    /// writing above on two threads (each reads its own half), then the few that read across.
+    fn copy_disjoint<R: Real>(&self, f: &mut [R], wall_terms: &[R]) {
+        // the runs `first ..` of `runs` into `f`, which starts at lattice index `base`
+        let copy = |f: &mut [R], runs: &[LinkRun], first: usize, base: usize| {
+            let from = self.straddling.partition_point(|&k| k < first);
+            let mut straddling = self.straddling[from..].iter().peekable();
+            for (k, run) in (first..).zip(runs) {
+                if straddling.next_if_eq(&&k).is_none() {
+                    copy_in_place(f, run, base, wall_terms);
+                }
+            }
+        };
+        let (lower, upper) = f.split_at_mut(self.split);
+        let (low_runs, high_runs) = self.runs.split_at(self.lower_runs);
+        rayon::join(
+            || copy(lower, low_runs, 0, 0),
+            || copy(upper, high_runs, self.lower_runs, self.split),
+        );
+        for &k in &self.straddling {
+            copy_in_place(f, &self.runs[k], 0, wall_terms);
         }
     }
 
@@ -291,21 +334,16 @@ impl<R: Real> Fluid<R> {
             }
         };
         if pass.disjoint {
-            // every value is read before anything overwrites it: copied in place, on this
-            // thread (the pass moves a few bytes per link, less than two thread-pool wake-ups
-            // cost; under load the parallel gather and scatter took four times as long)
-            for run in &pass.runs {
-                if run.len == 1 {
-                    f[run.dst] = f[run.src];
-                } else {
-                    f.copy_within(run.src..run.src + run.len, run.dst);
+            // every value is read before anything overwrites it: copied in place; on the
+            // calling thread below `PARALLEL_MIN` values (then less work than two thread-pool
+            // wake-ups cost), else on two threads by halves of the lattice (the plant's
+            // lattice: 182 000 values, 8 % of its step on one thread)
+            if pass.len < PARALLEL_MIN {
+                for run in &pass.runs {
+                    copy_in_place(f, run, 0, wall_terms);
                 }
-                if run.term != NO_TERM {
-                    let term = wall_terms[usize::from(run.term)];
-                    for v in &mut f[run.dst..run.dst + run.len] {
-                        *v += term;
-                    }
-                }
+            } else {
+                pass.copy_disjoint(f, wall_terms);
             }
             return;
         }
@@ -351,6 +389,23 @@ impl<R: Real> Fluid<R> {
                 );
             }
         });
+    }
+}
+
+/// Copies a run of a disjoint pass within `f`, which starts at index `base` of the lattice.
+#[inline(always)]
+fn copy_in_place<R: Real>(f: &mut [R], run: &LinkRun, base: usize, wall_terms: &[R]) {
+    let (dst, src) = (run.dst - base, run.src - base);
+    if run.len == 1 {
+        f[dst] = f[src];
+    } else {
+        f.copy_within(src..src + run.len, dst);
+    }
+    if run.term != NO_TERM {
+        let term = wall_terms[usize::from(run.term)];
+        for v in &mut f[dst..dst + run.len] {
+            *v += term;
+        }
     }
 }
 
@@ -528,4 +583,36 @@ fn pull_rule(
     }
     let dir = C.iter().position(|d| *d == c).unwrap_or(q);
     (dir, s, None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fluid::task_links::tests::open_box;
+
+    /// The two-thread copy of a disjoint pass (halves of the lattice, then the runs that read
+    /// across) writes what the serial copy writes, bit for bit, for both parities.
+    #[test]
+    fn a_disjoint_pass_copied_by_halves_equals_the_serial_copy() {
+        let fluid = open_box([48, 40, 10]);
+        let start: Vec<f32> = (0..fluid.populations().len())
+            .map(|i| (i % 7919) as f32 * 1e-3)
+            .collect();
+        let passes = [&fluid.pre_rest, &fluid.post_rest, &fluid.pre, &fluid.post];
+        assert!(passes.iter().any(|p| !p.straddling.is_empty()));
+        for pass in passes {
+            assert!(pass.disjoint && pass.len >= PARALLEL_MIN, "{}", pass.len);
+            assert!(pass.lower_runs > 0 && pass.lower_runs < pass.runs.len());
+            let (mut serial, mut halves) = (start.clone(), start.clone());
+            for run in &pass.runs {
+                copy_in_place(&mut serial, run, 0, &fluid.wall_terms);
+            }
+            pass.copy_disjoint(&mut halves, &fluid.wall_terms);
+            assert!(serial
+                .iter()
+                .zip(&halves)
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert!(serial != start);
+        }
+    }
 }

@@ -18,8 +18,10 @@ use super::Fluid;
 use crate::lattice::{opposite, C, Q};
 use crate::Real;
 
-/// `len` links `slots[dst_slot][dst + k] = slots[src_slot][src + k] (+ wall term)` in the
-/// slot-planes of one task, ordered as the task holds them (by incoming population).
+/// `count` runs of `len` links `slots[dst_slot][dst + i · stride + k] = slots[src_slot][src +
+/// i · stride + k] (+ wall term)` in the slot-planes of one task, ordered as the task holds
+/// them (by incoming population): a y face's links are a run of a row's length, an x face's
+/// links one run of one value per padded row (`stride` the row length).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct TaskLink {
     dst_slot: u8,
@@ -27,6 +29,8 @@ pub(super) struct TaskLink {
     dst: u32,
     src: u32,
     len: u32,
+    count: u32,
+    stride: u32,
     term: u16,
 }
 
@@ -84,6 +88,8 @@ impl<R: Real> Fluid<R> {
                                 dst: dst % slot_plane as u32,
                                 src: src % slot_plane as u32,
                                 len: 1,
+                                count: 1,
+                                stride: 0,
                                 term,
                             },
                         );
@@ -98,7 +104,7 @@ impl<R: Real> Fluid<R> {
             } else {
                 self.pre_rest = rest;
             }
-            self.task_links[parity] = tasks;
+            self.task_links[parity] = tasks.into_iter().map(strided).collect();
         }
     }
 }
@@ -119,6 +125,29 @@ fn push_link(links: &mut Vec<TaskLink>, link: TaskLink) {
     links.push(link);
 }
 
+/// The runs of one task with those of the same shape a constant stride apart merged into one
+/// entry (the order of the copies is free: the task links are disjoint, module docs).
+fn strided(mut runs: Vec<TaskLink>) -> Vec<TaskLink> {
+    let shape = |l: &TaskLink| {
+        let offset = i64::from(l.dst) - i64::from(l.src);
+        (l.dst_slot, l.src_slot, l.term, l.len, offset)
+    };
+    runs.sort_unstable_by_key(|l| (shape(l), l.dst));
+    let mut merged: Vec<TaskLink> = Vec::with_capacity(runs.len());
+    for run in runs {
+        if let Some(last) = merged.last_mut().filter(|last| shape(last) == shape(&run)) {
+            let step = run.dst - (last.dst + (last.count - 1) * last.stride);
+            if (last.count == 1 && step >= last.len) || step == last.stride {
+                last.stride = step;
+                last.count += 1;
+                continue;
+            }
+        }
+        merged.push(run);
+    }
+    merged
+}
+
 /// Applies a task's links to its slot-planes `slots` (after its rows, module docs).
 #[inline(always)]
 pub(super) fn apply_task_links<R: Real>(
@@ -127,25 +156,32 @@ pub(super) fn apply_task_links<R: Real>(
     wall_terms: &[R],
 ) {
     for link in links {
-        let (dst, src, len) = (link.dst as usize, link.src as usize, link.len as usize);
+        let (len, stride) = (link.len as usize, link.stride as usize);
         let (to, from) = (usize::from(link.dst_slot), usize::from(link.src_slot));
         let term = (link.term != NO_TERM).then(|| wall_terms[usize::from(link.term)]);
-        for k in 0..len {
-            let value = slots[from][src + k];
-            slots[to][dst + k] = match term {
-                Some(term) => value + term,
-                None => value,
-            };
+        for i in 0..link.count as usize {
+            let (dst, src) = (
+                link.dst as usize + i * stride,
+                link.src as usize + i * stride,
+            );
+            for k in 0..len {
+                let value = slots[from][src + k];
+                slots[to][dst + k] = match term {
+                    Some(term) => value + term,
+                    None => value,
+                };
+            }
         }
     }
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use crate::{Boundary, Collision, Fluid, FluidConfig, PhysicalParams, Units};
 
-    /// An open box: an inflow, outflows, free-slip bottom and top, a moving interior.
-    fn open_box() -> Fluid<f32> {
+    /// An open box of `size` cells: an inflow, outflows, free-slip bottom and top, a moving
+    /// interior.
+    pub(in crate::fluid) fn open_box(size: [usize; 3]) -> Fluid<f32> {
         let units = Units::new(PhysicalParams {
             viscosity: 5e-3,
             density: 1000.0,
@@ -156,7 +192,7 @@ mod tests {
         .unwrap();
         let far = [0.03, -0.02, 0.0];
         let mut fluid = Fluid::new(FluidConfig {
-            size: [13, 9, 5],
+            size,
             units,
             collision: Collision::trt_les(0.16),
             faces: [
@@ -182,14 +218,14 @@ mod tests {
     /// have written every link: the whole pass again changes no bit.
     #[test]
     fn task_links_and_the_rest_are_the_whole_link_pass() {
-        let mut fluid = open_box();
+        let mut fluid = open_box([13, 9, 5]);
         let counts: Vec<usize> = fluid
             .task_links
             .iter()
             .map(|tasks| {
                 tasks
                     .iter()
-                    .map(|t| t.iter().map(|l| l.len as usize).sum::<usize>())
+                    .map(|t| t.iter().map(|l| (l.len * l.count) as usize).sum::<usize>())
                     .sum()
             })
             .collect();
