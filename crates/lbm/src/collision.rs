@@ -138,8 +138,8 @@ pub(crate) struct KernelParams<R> {
     pub tau0: R,
     /// `18 √2 C_s²`.
     pub les_coefficient: R,
-    /// Half the largest `Π^neq : Π^neq / ρ²` at which `τ_S ≤ τ₀`: below it [`collide`] takes
-    /// `τ = τ₀` without the square roots.
+    /// 90 % of the largest `Π^neq : Π^neq / ρ²` at which `τ_S ≤ τ₀`: below it [`collide`]
+    /// takes `τ = τ₀` without the square roots.
     pub les_quiet: R,
     /// `1/τ₀` and TRT's `ω⁻` at `τ₀`, in storage precision as the kernel computes them.
     pub les_quiet_omega: [R; 2],
@@ -159,7 +159,11 @@ impl<R: Real> KernelParams<R> {
         let c = collision.smagorinsky.unwrap_or(0.0);
         let les_coefficient = 18.0 * core::f64::consts::SQRT_2 * c * c;
         // τ_S ≤ τ₀ ⇔ C' √(Π^neq : Π^neq) / ρ ≤ 4 τ₀ (τ₀ - 1/2) with C' = 18 √2 C_s² (module
-        // docs); half of that bound on Π^neq : Π^neq keeps the rounded τ_S clear of τ₀
+        // docs). Near the bound the rounded τ_S is off by a few units in the last place of 1/2
+        // (in f32 at the plant's τ₀ = 0.500024, about 0.5 % of τ₀ - 1/2); 90 % of the bound on
+        // Π^neq : Π^neq (95 % on the norm) keeps it clear of τ₀, so that the shortcut gives
+        // the formula's result bit for bit (the quiet-shortcut test). At half the bound the
+        // plant's lattice step at Δx = 0.025 m took 5-7 % longer.
         let bound = 4.0 * tau * (tau - 0.5) / les_coefficient.max(f64::MIN_POSITIVE);
         let (tau0, half) = (R::of(tau), R::of(0.5));
         Self {
@@ -167,7 +171,7 @@ impl<R: Real> KernelParams<R> {
             omega_minus: R::of(omega_minus),
             tau0,
             les_coefficient: R::of(les_coefficient),
-            les_quiet: R::of(0.5 * bound * bound),
+            les_quiet: R::of(0.9 * bound * bound),
             les_quiet_omega: [
                 R::ONE / tau0,
                 R::ONE / (R::of(magic) / (tau0 - half) + half),
@@ -531,6 +535,73 @@ mod tests {
             &[[0.0]; 3],
             &k
         ));
+    }
+
+    /// Runs [`collide`] with the instruction set the kernel dispatches to.
+    struct CollideCell<'a, R: Real, const TRT: bool> {
+        g: [R; 19],
+        k: &'a KernelParams<R>,
+    }
+
+    impl<R: Real, const TRT: bool> pulp::WithSimd for CollideCell<'_, R, TRT> {
+        type Output = [R; 19];
+        fn with_simd<S: Simd>(self, simd: S) -> [R; 19] {
+            let mut cell = self.g.map(|v| Lanes::splat(simd, v));
+            let force = [Lanes::splat(simd, R::ZERO); 3];
+            collide::<R, S, TRT, true, false>(&mut cell, &force, self.k);
+            cell.map(|v| v.reduce_max())
+        }
+    }
+
+    /// Below the quiet threshold [`collide`] takes τ = τ₀ without the square roots; up to
+    /// and past it that gives the formula's result bit for bit (the formula alone runs with
+    /// a threshold of zero), in f32 and f64, BGK and TRT, for τ₀ from the plant's
+    /// near-inviscid 0.500024 up, with the dispatched and the scalar instruction sets.
+    #[test]
+    fn the_quiet_shortcut_equals_the_formula_up_to_its_threshold() {
+        fn check<R: Real, const TRT: bool>(collision: Collision) {
+            for tau in [0.500024, 0.5004, 0.52, 0.6, 0.9] {
+                let k = KernelParams::<R>::new(&collision, tau, 1.0);
+                let formula = KernelParams {
+                    les_quiet: R::ZERO,
+                    ..k
+                };
+                let (rho, u) = (1.01, [0.04, -0.03, 0.01]);
+                // an xy shear, Π^neq_xy = ε / 2, so Π^neq : Π^neq / ρ² = ε² / 2ρ², swept from
+                // 1 % to 120 % of the threshold
+                let threshold = k.les_quiet.to_f64();
+                for step in 1..=240 {
+                    let ratio = (0.01 * 1.02_f64.powi(step - 1)).min(1.2);
+                    let eps = rho * (2.0 * ratio * threshold).sqrt();
+                    let g: [R; 19] = core::array::from_fn(|q| {
+                        let c = C[q].map(f64::from);
+                        let cu = c[0] * u[0] + c[1] * u[1] + c[2] * u[2];
+                        let u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+                        let eq = (rho - 1.0) + rho * (3.0 * cu + 4.5 * cu * cu - 1.5 * u2);
+                        R::of(WQ[q] * eq + eps * WQ[q] * c[0] * c[1] * 4.5)
+                    });
+                    let arch = pulp::Arch::new();
+                    let fast = arch.dispatch(CollideCell::<R, TRT> { g, k: &k });
+                    let slow = arch.dispatch(CollideCell::<R, TRT> { g, k: &formula });
+                    let bits = |v: [R; 19]| v.map(|x| x.to_f64().to_bits());
+                    assert_eq!(
+                        bits(fast),
+                        bits(slow),
+                        "tau {tau}, {ratio:.3} of the threshold"
+                    );
+                    let scalar = pulp::Scalar::new();
+                    let fast =
+                        pulp::WithSimd::with_simd(CollideCell::<R, TRT> { g, k: &k }, scalar);
+                    let slow =
+                        pulp::WithSimd::with_simd(CollideCell::<R, TRT> { g, k: &formula }, scalar);
+                    assert_eq!(bits(fast), bits(slow), "scalar, tau {tau}, {ratio:.3}");
+                }
+            }
+        }
+        check::<f32, false>(Collision::bgk_les(0.16));
+        check::<f32, true>(Collision::trt_les(0.16));
+        check::<f64, false>(Collision::bgk_les(0.16));
+        check::<f64, true>(Collision::trt_les(0.16));
     }
 
     #[test]
