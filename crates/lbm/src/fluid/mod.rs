@@ -411,7 +411,9 @@ impl<R: Real> Fluid<R> {
     /// The raw population array between steps (deviation form `f_i - w_i`, padded layout of
     /// the module docs, in the access pattern of the parity of [`Self::steps`]): with the step
     /// count and the wall velocities of [`Self::config`] this is the whole evolving state, e.g.
-    /// for a snapshot that [`Self::restore`] continues bit-identically.
+    /// for a snapshot that [`Self::restore`] continues bit-identically. Slots that hold no
+    /// population (halo slots no cell streams into, the slot-planes' padding) may hold any
+    /// value after a [`Self::shift`]; [`Self::pulled`] reads a cell's populations alone.
     pub fn populations(&self) -> &[R] {
         &self.f
     }
