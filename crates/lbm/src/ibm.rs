@@ -187,6 +187,22 @@ struct Kernel {
     offsets: [[usize; 4]; 3],
 }
 
+impl Kernel {
+    /// The kernel of a marker at `x` [m] on a lattice of spacing `dx` (offsets not set).
+    fn new(x: [f64; 3], dx: f64) -> Self {
+        let xl = x.map(|c| c / dx);
+        let base = xl.map(|c| c.floor() as i64 - 1);
+        let weights = core::array::from_fn(|a| {
+            core::array::from_fn(|j| peskin4((base[a] + j as i64) as f64 - xl[a]))
+        });
+        Self {
+            base,
+            weights,
+            offsets: [[0; 4]; 3],
+        }
+    }
+}
+
 /// Density and unforced velocity `u*` interpolated at a marker, SI.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Sample {
@@ -235,14 +251,6 @@ impl Layout {
 
     fn nodes(&self) -> usize {
         self.extent.iter().product()
-    }
-
-    /// Raw lattice coordinates of the nodes in index order.
-    fn raw_nodes(&self) -> impl Iterator<Item = [i64; 3]> {
-        let ([x0, y0, z0], [ex, ey, ez]) = (self.lo, self.extent.map(|e| e as i64));
-        (z0..z0 + ez).flat_map(move |z| {
-            (y0..y0 + ey).flat_map(move |y| (x0..x0 + ex).map(move |x| [x, y, z]))
-        })
     }
 
     /// Nodes per z layer of the box.
@@ -440,14 +448,13 @@ impl ImmersedBoundary {
         let size = fluid.size();
         let faces = fluid.config().faces;
 
+        // the kernels and the box round their supports
         self.kernels.clear();
+        self.kernels
+            .extend(markers.positions.iter().map(|x| Kernel::new(*x, units.dx)));
         let (mut lo, mut hi) = ([0; 3], [-1; 3]);
-        for (k, x) in markers.positions.iter().enumerate() {
-            let xl = x.map(|c| c / units.dx);
-            let base = xl.map(|c| c.floor() as i64 - 1);
-            let weights = core::array::from_fn(|a| {
-                core::array::from_fn(|j| peskin4((base[a] + j as i64) as f64 - xl[a]))
-            });
+        for (k, kernel) in self.kernels.iter().enumerate() {
+            let base = kernel.base;
             for a in 0..3 {
                 (lo[a], hi[a]) = if k == 0 {
                     (base[a], base[a] + 3)
@@ -455,32 +462,35 @@ impl ImmersedBoundary {
                     (lo[a].min(base[a]), hi[a].max(base[a] + 3))
                 };
             }
-            self.kernels.push(Kernel {
-                base,
-                weights,
-                offsets: [[0; 4]; 3],
-            });
+        }
+        let patch = &mut self.patch;
+        let layout = Layout::new(lo, hi, size, &faces);
+        patch.layout = layout;
+        for kernel in &mut self.kernels {
+            kernel.offsets = layout.offsets(kernel.base);
         }
 
-        // the box's nodes, and those the markers reach
-        let patch = &mut self.patch;
-        patch.layout = Layout::new(lo, hi, size, &faces);
-        for kernel in &mut self.kernels {
-            kernel.offsets = patch.layout.offsets(kernel.base);
-        }
-        let nodes = patch.layout.nodes();
+        // the box's nodes and those the markers reach, each z layer on its own
+        let nodes = layout.nodes();
+        let chunk = layout.layer().max(1);
         patch.cells.clear();
-        patch.cells.extend(
-            patch
-                .layout
-                .raw_nodes()
-                .map(|raw| resolve(raw, size, &faces).filter(|&cell| !fluid.is_solid(cell))),
-        );
+        patch.cells.resize(nodes, None);
+        patch
+            .cells
+            .par_chunks_mut(chunk)
+            .enumerate()
+            .for_each(|(z, cells)| {
+                let ([x0, y0, z0], ex) = (layout.lo, layout.extent[0]);
+                for (i, cell) in cells.iter_mut().enumerate() {
+                    let raw = [x0 + (i % ex) as i64, y0 + (i / ex) as i64, z0 + z as i64];
+                    *cell = resolve(raw, size, &faces).filter(|&cell| !fluid.is_solid(cell));
+                }
+            });
         patch.reached.clear();
         patch.reached.resize(nodes, false);
         for (k, kernel) in self.kernels.iter().enumerate() {
             let mut existing = false;
-            patch.layout.each_support(kernel, |id, w| {
+            layout.each_support(kernel, |id, w| {
                 if w != 0.0 && patch.cells[id].is_some() {
                     patch.reached[id] = true;
                     existing = true;

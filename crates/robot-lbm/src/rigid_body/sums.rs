@@ -80,18 +80,14 @@ pub(super) fn ambient_velocity<R: Real>(
         .with_min_len(PARALLEL_NODES / 16)
         .flat_map_iter(|&[y, z]| {
             let ry = y as f64 * dx - c[1];
-            let mut row = Vec::new();
-            for run in shell_runs(xs.clone(), c[0], ry, inner, outer, dx) {
-                for x in run {
-                    let r = (x as f64 * dx - c[0]).hypot(ry);
-                    if r <= inner || r >= outer {
-                        continue;
-                    }
+            let runs = shell_runs(xs.clone(), c[0], ry, inner, outer, dx);
+            runs.into_iter().flatten().filter_map(move |x| {
+                let r = (x as f64 * dx - c[0]).hypot(ry);
+                (!(r <= inner || r >= outer)).then(|| {
                     let bump = (core::f64::consts::PI * (r - inner) / width).sin().powi(2);
-                    row.push((bump, fluid.moments([x, y, z]).velocity));
-                }
-            }
-            row
+                    (bump, fluid.moments([x, y, z]).velocity)
+                })
+            })
         })
         .collect();
     let (mut weight, mut sum) = (0.0, [0.0; 2]);
