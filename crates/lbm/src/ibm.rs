@@ -55,6 +55,18 @@ pub fn peskin4(r: f64) -> f64 {
     }
 }
 
+/// The 4×4×4 support of a point at `x` [m] on a lattice of spacing `dx`: its first node (raw
+/// lattice coordinates) and the 1-D [`peskin4`] weights along each axis (the 3-D weight is
+/// their product); shared by the markers and the line elements' point forces.
+pub(crate) fn peskin_support(x: [f64; 3], dx: f64) -> ([i64; 3], [[f64; 4]; 3]) {
+    let xl = x.map(|c| c / dx);
+    let base = xl.map(|c| c.floor() as i64 - 1);
+    let weights = core::array::from_fn(|a| {
+        core::array::from_fn(|j| peskin4((base[a] + j as i64) as f64 - xl[a]))
+    });
+    (base, weights)
+}
+
 /// Lagrangian markers of one body (SI).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Markers {
@@ -190,11 +202,7 @@ struct Kernel {
 impl Kernel {
     /// The kernel of a marker at `x` [m] on a lattice of spacing `dx` (offsets not set).
     fn new(x: [f64; 3], dx: f64) -> Self {
-        let xl = x.map(|c| c / dx);
-        let base = xl.map(|c| c.floor() as i64 - 1);
-        let weights = core::array::from_fn(|a| {
-            core::array::from_fn(|j| peskin4((base[a] + j as i64) as f64 - xl[a]))
-        });
+        let (base, weights) = peskin_support(x, dx);
         Self {
             base,
             weights,

@@ -11,7 +11,7 @@
 use rayon::prelude::*;
 
 use crate::fluid::Fluid;
-use crate::ibm::{peskin4, resolve};
+use crate::ibm::{peskin_support, resolve};
 use crate::{LbmError, Real};
 
 /// One point's 4×4×4 support: first node (raw lattice coordinates) and 1-D weights per axis.
@@ -23,11 +23,7 @@ struct Support {
 
 impl Support {
     fn new(x: [f64; 3], dx: f64) -> Self {
-        let xl = x.map(|c| c / dx);
-        let base = xl.map(|c| c.floor() as i64 - 1);
-        let weights = core::array::from_fn(|a| {
-            core::array::from_fn(|j| peskin4((base[a] + j as i64) as f64 - xl[a]))
-        });
+        let (base, weights) = peskin_support(x, dx);
         Self { base, weights }
     }
 
